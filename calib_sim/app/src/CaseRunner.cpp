@@ -276,7 +276,12 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
                         static_cast<unsigned>(c.observables.seed));
   // Ta's change is absolute (it passes near 0 for a parachute as wide as it is long), U_cell's relative.
   SteadyStateDetector detector(2, c.run.steady_tolerance, c.run.min_transits, {true, false});
-  std::vector<double> xu(n), yu(n);
+  // The camera looks along z; a cell rotated a quarter turn about the channel axis would show it
+  // the (x, z) projection. Both are recorded: a shape with only two mirror planes looks different
+  // from the two sides, and the daemon cannot tell which side it sees.
+  SilhouetteMeter side_meter(c.observables.pixel_size_um, c.channel.size_um, c.observables.subpixel_offsets,
+                             static_cast<unsigned>(c.observables.seed));
+  std::vector<double> xu(n), yu(n), zu(n);
   FoldDetector folds(solver.mesh().triangles);
   int max_sharp = 0;
 
@@ -293,6 +298,9 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
   ts.addColumn("sharp_edges", "1");
   ts.addColumn("pressure_gradient_ratio", "1");  // body force / the empty duct's, for U
   ts.addColumn("area_drift", "1");               // membrane area / the resting cell's - 1
+  ts.addColumn("travel", "um");                   // distance the centroid has moved along x since rest
+  ts.addColumn("taylor_deformation_xz", "1");     // Ta of the (x, z) projection, the quarter-turned view
+  ts.addColumn("confinement_xz", "1");
   const auto saveSeries = [&] {
     ts.save(out / "timeseries.h5", {{"case", c.name}, {"kind", toString(c.kind)}, {"parameters", toJson(c).dump()}});
   };
@@ -307,6 +315,8 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
   snapshot(out, solver, dx_um, o);
   auto prev = solver.centroid();
   ProjectedShape shape;
+  ProjectedShape side;
+  double travel_lu = 0.0;
   double u_cell = 0.0;
   std::string stop_reason;
   double last_report = 0.0;
@@ -322,6 +332,7 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
     const auto cen = solver.centroid();
     std::array<double, 3> vel{};
     for (int k = 0; k < 3; ++k) vel[k] = (cen[k] - prev[k]) / static_cast<double>(interval);
+    travel_lu += cen[0] - prev[0];
     prev = cen;
     const MeshQuality mq = folds.check(solver.nodeX().data(), solver.nodeY().data(), solver.nodeZ().data());
     max_sharp = std::max(max_sharp, mq.sharp_edges);
@@ -332,11 +343,14 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
     }
     const auto X = solver.nodeX();
     const auto Y = solver.nodeY();
+    const auto Z = solver.nodeZ();
     for (std::size_t i = 0; i < n; ++i) {
       xu[i] = X[i] * dx_um;
       yu[i] = Y[i] * dx_um;
+      zu[i] = Z[i] * dx_um;
     }
     shape = meter.measure(xu.data(), yu.data(), n, tri, ntri);
+    side = side_meter.measure(xu.data(), zu.data(), n, tri, ntri);
     u_cell = vel[0];
     if (!std::isfinite(shape.taylor_deformation) || !std::isfinite(u_cell)) {
       saveSeries();
@@ -350,7 +364,8 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
                cen[1] * dx_um, cen[2] * dx_um, vel[0] * vel_m_s, vel[1] * vel_m_s, vel[2] * vel_m_s,
                shape.taylor_deformation, shape.confinement, h.volume_drift,
                std::isfinite(detector.residual()) ? detector.residual() : -1.0, shape.length,
-               static_cast<double>(mq.sharp_edges), control.force / body_force, h.area_drift});
+               static_cast<double>(mq.sharp_edges), control.force / body_force, h.area_drift, travel_lu * dx_um,
+               side.taylor_deformation, side.confinement});
     if (c.run.snapshot_every_steps > 0 && step % c.run.snapshot_every_steps < interval) snapshot(out, solver, dx_um, o);
     if (c.run.restore_volume != 0) {
       const double v_before = solver.volume();
@@ -385,6 +400,10 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
   summary["confinement"] = shape.confinement;
   summary["taylor_deformation"] = shape.taylor_deformation;
   summary["taylor_pixel_spread"] = shape.taylor_spread;
+  summary["taylor_deformation_xz"] = side.taylor_deformation;
+  summary["confinement_xz"] = side.confinement;
+  summary["travel_um"] = travel_lu * dx_um;
+  summary["area_drift"] = solver.health().area_drift;
   summary["velocity_ratio"] = ratio;
   summary["cell_capillary_number"] = c.capillary_number * ratio;
   summary["cell_velocity_m_s"] = u_cell * vel_m_s;

@@ -29,10 +29,20 @@ TEST(RunCase, WritesASummaryWithTheObservablesAndTheTimeSeries) {
   const auto j = readJson(d / "summary.json");
   for (const char* key : {"capillary_number", "confinement", "size_confinement", "taylor_deformation", "velocity_ratio",
                           "cell_capillary_number", "steady", "steps", "wall_seconds", "mlups", "residual",
-                          "parameters", "silhouette_xy_over_h"}) {
+                          "parameters", "silhouette_xy_over_h", "taylor_deformation_xz", "confinement_xz",
+                          "travel_um", "area_drift"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_EQ(j, s);
+  // The quarter-turned view measures the same cell: a shape, not a number of another kind.
+  EXPECT_GE(j["taylor_deformation_xz"].get<double>(), 0.0);
+  EXPECT_LT(j["taylor_deformation_xz"].get<double>(), 1.0);
+  EXPECT_GT(j["confinement_xz"].get<double>(), 0.3);
+  EXPECT_LT(j["confinement_xz"].get<double>(), 1.5);
+  // The cell was carried downstream: a positive distance, less than the centre line's speed allows.
+  EXPECT_GT(j["travel_um"].get<double>(), 0.0);
+  EXPECT_LT(j["travel_um"].get<double>(), 2.1 * j["mean_velocity_m_s"].get<double>() * 1e6 *
+                                              j["steps"].get<double>() * j["setup"]["lattice"]["dt_s"].get<double>());
   EXPECT_NEAR(j["cell_capillary_number"].get<double>(),
               j["capillary_number"].get<double>() * j["velocity_ratio"].get<double>(), 1e-12);
   // A cell in Poiseuille flow moves faster than the mean flow.
@@ -76,8 +86,10 @@ TEST(Sweep, PlanIsSizeMajorWithLogSpacedCapillaryNumbers) {
   EXPECT_NEAR(shipped.capillary_axis.back(), 1.6, 1e-12);
   const double r = shipped.capillary_axis[1] / shipped.capillary_axis[0];
   EXPECT_NEAR(shipped.capillary_axis[2] / shipped.capillary_axis[1], r, 1e-12);
-  EXPECT_NEAR(shipped.size_axis.front(), 0.8, 1e-12);
+  // Sizes within the issue's [0.8, 1.3]; 0.8 itself projects to eps 0.6-0.67 and is left out.
+  EXPECT_NEAR(shipped.size_axis.front(), 0.9, 1e-12);
   EXPECT_NEAR(shipped.size_axis.back(), 1.3, 1e-12);
+  EXPECT_NEAR(shipped.size_axis[1] - shipped.size_axis[0], 0.08, 1e-12);
 }
 
 TEST(Sweep, UnknownKeyInTheSweepFileIsAnError) {
