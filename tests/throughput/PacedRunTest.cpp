@@ -103,6 +103,34 @@ TEST(PacedRun, PrerenderedFramesPacedAt5000FramesPerSecondDropNoFrameAndCounters
   expectAllAccountedFor(end, 10000);
   EXPECT_EQ(pub.inconsistent.load(), 0);
   EXPECT_GT(pub.cells.load(), 0);
+  // Zero-copy by default: every frame was lent to the ring and given back.
+  EXPECT_TRUE(cam.lends());
+  EXPECT_EQ(cam.lent(), 10000u);
+  EXPECT_EQ(cam.returned(), 10000u);
+}
+
+TEST(PacedRun, ACopyingMemoryCameraLendsNothingAndGivesTheSameCellCount) {
+  const auto surf = surface::makeAnalyticSurface();
+  bench::Workload w;
+  w.width_px = 512;
+  w.height_px = 32;
+  w.cells_in_view = 3;
+  w.block_frames = 600;
+  const auto rendered = bench::renderWorkload(w, surf);
+  int cells[2] = {0, 0};
+  for (int copy = 0; copy < 2; ++copy) {
+    bench::MemoryCamera cam(rendered.block, 3000, 0.0, 64, /*lend*/ copy == 0);
+    ASSERT_FALSE(cam.info().live);
+    CountingPublisher pub;
+    pipeline::Pipeline pipe(configFor(rendered.entrance_x_px), cam, surf, pub);
+    pipe.run();
+    expectAllAccountedFor(pipe.status(), 3000);
+    EXPECT_EQ(cam.lent(), copy == 0 ? 3000u : 0u);
+    EXPECT_EQ(cam.returned(), cam.lent());
+    cells[copy] = pub.cells.load();
+  }
+  EXPECT_GT(cells[0], 0);
+  EXPECT_EQ(cells[0], cells[1]);
 }
 
 }  // namespace

@@ -31,12 +31,14 @@ FrameRing::FrameRing(int slot_count, int width_px, int height_px) {
     s.capacity_width = width_px;
     s.capacity_height = height_px;
     s.stride_px = width_px;
+    s.accepts_lent = true;  // the pipeline reads frames where they are and gives them back
     queues_->free.try_enqueue(i);
   }
   scratch_.pixels = scratch_pixels_.data();
   scratch_.capacity_width = width_px;
   scratch_.capacity_height = height_px;
   scratch_.stride_px = width_px;
+  scratch_.accepts_lent = true;
 }
 
 FrameRing::~FrameRing() = default;

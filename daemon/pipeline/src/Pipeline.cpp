@@ -2,6 +2,7 @@
 #include "parachute/pipeline/Pipeline.hpp"
 
 #include <pthread.h>
+#include <readerwriterqueue/readerwriterqueue.h>
 
 #include <algorithm>
 #include <cmath>
@@ -23,7 +24,9 @@ namespace parachute::pipeline {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr std::chrono::microseconds kWait{100000};  // wake-up period of both threads when idle
+constexpr std::chrono::microseconds kWait{100000};  // wake-up period of the threads when idle
+constexpr int kMaxHandoffs = 8;  // segmentation hand-offs between the pixel and analysis threads
+constexpr std::int32_t kEndOfWork = -1;
 
 std::int64_t steadyNowNs() noexcept {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
@@ -74,7 +77,21 @@ struct Pipeline::Impl final : TrackSink {
                   std::max(width, cfg.ring.max_frame_width_px), std::max(height, cfg.ring.max_frame_height_px)),
         aggregator(cfg.measurement, surf,
                    shapeCorrectionFor(cfg.measurement.shape_correction, cfg.geometry.pixel_size_um, &shape_warning)),
-        tracker(cfg.tracking, cfg.measurement, ChannelGeometry{}, cfg.segmentation.max_objects) {}
+        tracker(cfg.tracking, cfg.measurement, ChannelGeometry{}, cfg.segmentation.max_objects),
+        work_free(static_cast<std::size_t>(kMaxHandoffs) + 2),
+        work_full(static_cast<std::size_t>(kMaxHandoffs) + 2) {
+    const bool split = cfg.analysis_threads > 1;
+    const int n = split ? std::min(kMaxHandoffs, cfg.ring.slot_count) : 1;
+    const auto plane = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+    work.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      Work& job = work[static_cast<std::size_t>(i)];
+      job.handoff = segmenter.makeHandoff();
+      if (split) job.background_rows.assign(plane, 0);
+      work_free.try_enqueue(i);
+    }
+    if (split) analysis_background.assign(plane, 0);
+  }
 
   // --- configuration and borrowed parts
   std::string shape_warning;  // set while the aggregator is built (declared before it)
@@ -84,14 +101,38 @@ struct Pipeline::Impl final : TrackSink {
   int frame_width;
   int frame_height;
 
-  // --- stages (analysis thread owns all but the ring)
+  // --- stages. The pixel thread owns the background, the segmenter's first half (prepare,
+  // setBand) and geometry detection; the analysis thread the segmenter's second half (finish,
+  // counters), its own copy of the median image, the tracker, the aggregator and the latency
+  // histogram. With analysis_threads = 1 there is no pixel thread: the analysis thread owns all
+  // of them (and reads the background itself, not a copy).
   FrameRing ring;
   MedianBackground background;
   Segmenter segmenter;
   CellAggregator aggregator;
   Tracker tracker;             // preallocated; gets the geometry when the background is ready
-  bool geometry_ready = false;
+  bool geometry_ready = false; // pixel thread
+  ChannelGeometry detected;    // written by the pixel thread before the hand-off that says so
+  std::vector<std::string> detected_warnings;
   LatencyHistogram latency;
+
+  // --- one frame between the pixel thread and the analysis thread: its ring slot (still held:
+  // the analysis thread reads the pixels around each object again), the prepared segmentation,
+  // and the rows of the median image that this frame's background update rewrote, so that the
+  // analysis thread's copy of the median image is, frame by frame, the one the pixel thread
+  // thresholded against (the pixel thread is already updating the background for later frames).
+  struct Work {
+    enum class Kind : std::uint8_t { not_ready, segmented, corrupt, failed } kind = Kind::not_ready;
+    bool geometry_now = false;  // the geometry was detected on this frame
+    std::int32_t slot = -1;
+    int rows_begin = 0, rows_end = 0;         // median rows rewritten by this frame's update
+    std::vector<std::uint16_t> background_rows;  // their values, at their place in a full image
+    SegmentHandoff handoff;
+  };
+  std::vector<std::uint16_t> analysis_background;  // analysis thread: the median as of its frame
+  std::vector<Work> work;  // preallocated; indices travel through the two queues below
+  moodycamel::BlockingReaderWriterQueue<std::int32_t> work_free;  // analysis -> pixel thread
+  moodycamel::BlockingReaderWriterQueue<std::int32_t> work_full;  // pixel -> analysis thread
 
   // --- shared state
   std::atomic<bool> stop{false};
@@ -104,6 +145,8 @@ struct Pipeline::Impl final : TrackSink {
   std::atomic<std::int64_t> tracks_discarded{0};
   std::atomic<std::int64_t> rejected_edge{0}, rejected_small{0}, rejected_large{0};
   std::atomic<int> camera_state{0};  // 0 idle, 1 streaming, 2 stopped, 3 end_of_stream, 4 error
+  // Rows of a lent frame the acquisition thread reads ahead (the segmentation band once known).
+  std::atomic<int> warm_row_begin{0}, warm_row_end{1 << 30};
 
   mutable std::mutex mutex;  // guards the fields below (set-up and 1 Hz data only)
   ChannelGeometry geometry_snapshot;
@@ -180,11 +223,17 @@ struct Pipeline::Impl final : TrackSink {
       camera::FrameSlot& slot = index >= 0 ? ring.slot(index) : ring.scratch();
       const camera::FrameStatus st = camera.grab(slot, kWait);
       if (st == camera::FrameStatus::ok) {
-        if (index < 0) frames_dropped.fetch_add(1, std::memory_order_relaxed);
+        if (index < 0) {
+          frames_dropped.fetch_add(1, std::memory_order_relaxed);
+          if (slot.isLent()) camera.returnFrame(slot);  // dropped: nobody reads it
+        } else if (slot.isLent()) {
+          warmLentFrame(slot);
+        }
         frames_in.fetch_add(1, std::memory_order_release);
         if (index >= 0) ring.pushFull(index);
         continue;
       }
+      if (slot.isLent()) camera.returnFrame(slot);  // a camera lends only with ok; never keep one
       held = index;
       if (st == camera::FrameStatus::corrupt) {
         frames_corrupt_acq.fetch_add(1, std::memory_order_relaxed);
@@ -198,6 +247,26 @@ struct Pipeline::Impl final : TrackSink {
     if (camera_state.load() == 1) camera_state.store(2);
     ring.pushFull(FrameRing::kEndOfStream);
   }
+
+  // A lent frame lies in main memory (where the camera's DMA put it), not in a cache: the
+  // acquisition thread, which did not copy it, reads the rows the analysis will read (one load
+  // per cache line) so that the analysis thread finds them in the cache the cores share, as it
+  // did when this thread copied the frame. The frame is still read from memory once per frame;
+  // the read is this thread's work, not the analysis thread's.
+  void warmLentFrame(const camera::FrameSlot& slot) noexcept {
+    const int y0 = std::max(0, warm_row_begin.load(std::memory_order_relaxed));
+    const int y1 = std::min(slot.info.height, warm_row_end.load(std::memory_order_relaxed));
+    const std::uint16_t* base = slot.data();
+    const std::ptrdiff_t stride = slot.dataStridePx();
+    constexpr int kLinePx = 64 / static_cast<int>(sizeof(std::uint16_t));
+    std::uint32_t sum = 0;
+    for (int y = y0; y < y1; ++y) {
+      const std::uint16_t* row = base + y * stride;
+      for (int x = 0; x < slot.info.width; x += kLinePx) sum += row[x];
+    }
+    warm_sink = sum;
+  }
+  volatile std::uint32_t warm_sink = 0;  // keeps the loads of warmLentFrame
 
   // --- analysis thread
   void trackEnded(const FinishedTrack& f) noexcept override {
@@ -224,7 +293,10 @@ struct Pipeline::Impl final : TrackSink {
     }
   }
 
-  void setUpGeometry() {
+  // Pixel thread, on the first frame with a ready background: the band the segmenter and the
+  // background keep to from now on. The analysis thread takes the geometry over with the
+  // hand-off of this frame (acceptGeometry).
+  void detectGeometry() {
     std::vector<std::string> found;
     ChannelGeometry g = detectChannelGeometry(background.image(), config.geometry, config.measurement.steady_x_um, found);
     const int margin = config.segmentation.band_margin_px;
@@ -233,17 +305,25 @@ struct Pipeline::Impl final : TrackSink {
       const int y1 = static_cast<int>(std::ceil(g.wall_bottom_y_px)) + margin;
       segmenter.setBand(y0, y1);
       background.setRowRange(y0, y1);  // rows outside the band are never looked at again
+      warm_row_begin.store(y0, std::memory_order_relaxed);
+      warm_row_end.store(y1, std::memory_order_relaxed);
     }
-    tracker.setGeometry(g);
+    detected = g;
+    detected_warnings = std::move(found);
     geometry_ready = true;
+  }
+
+  // Analysis thread, before the first segmented frame is tracked.
+  void acceptGeometry() {
+    tracker.setGeometry(detected);
     std::function<void(const ChannelGeometry&)> cb;
     {
       std::lock_guard lock(mutex);
-      geometry_snapshot = g;
-      warnings.insert(warnings.end(), found.begin(), found.end());
+      geometry_snapshot = detected;
+      warnings.insert(warnings.end(), detected_warnings.begin(), detected_warnings.end());
       cb = geometry_callback;
     }
-    if (cb) cb(g);
+    if (cb) cb(detected);
   }
 
   void publishStatusNow(Clock::time_point& last, std::int64_t& last_processed) noexcept {
@@ -262,12 +342,118 @@ struct Pipeline::Impl final : TrackSink {
     publisher.publishStatus(snapshot());
   }
 
+  // --- pixel thread: background update, threshold pass over the band, labelling; the
+  // prepared frame (with its slot) goes on to the analysis thread.
+  void pixels() noexcept {
+    startThread("pc-pixels", 0);
+    bool failed = false;
+    for (;;) {
+      std::int32_t index = -1;
+      if (!ring.waitPopFull(index, kWait)) continue;  // the acquisition thread always ends the stream
+      std::int32_t w = kEndOfWork;
+      if (index != FrameRing::kEndOfStream) {
+        while (!work_free.wait_dequeue_timed(w, kWait)) {
+        }  // back-pressure: the ring fills behind us
+        camera::FrameSlot& slot = ring.slot(index);
+        Work& job = work[static_cast<std::size_t>(w)];
+        job.slot = index;
+        job.geometry_now = false;
+        job.rows_begin = job.rows_end = 0;
+        const ImageView16 frame = viewOf(slot);
+        if (frame.width != frame_width || frame.height != frame_height || failed) {
+          job.kind = Work::Kind::corrupt;
+        } else {
+          try {
+            job.kind = prepareFrame(frame, job);
+          } catch (...) {  // set-up work (geometry) on the first ready frame
+            std::lock_guard lock(mutex);
+            error = std::current_exception();
+            failed = true;
+            stop.store(true);
+            job.kind = Work::Kind::failed;
+          }
+        }
+      }
+      work_full.try_enqueue(w);  // capacity for every index and the end marker: never fails
+      if (w == kEndOfWork) break;
+    }
+  }
+
+  Work::Kind prepareFrame(const ImageView16& frame, Work& job) {
+    background.update(frame);
+    const auto [r0, r1] = background.changedRows();
+    if (r1 > r0 && !job.background_rows.empty()) {  // one row per frame; the band while the history fills
+      const auto offset = static_cast<std::size_t>(r0) * static_cast<std::size_t>(frame_width);
+      const auto count = static_cast<std::size_t>(r1 - r0) * static_cast<std::size_t>(frame_width);
+      std::memcpy(job.background_rows.data() + offset, background.image().pixels + offset, count * sizeof(std::uint16_t));
+      job.rows_begin = r0;
+      job.rows_end = r1;
+    }
+    if (!background.ready()) return Work::Kind::not_ready;
+    if (!geometry_ready) {
+      detectGeometry();
+      job.geometry_now = true;
+    }
+    const double threshold = segmenter.thresholdFor(background.noiseSigma());
+    segmenter.prepare(frame, background.image(), threshold, job.handoff);
+    return Work::Kind::segmented;
+  }
+
+  // --- analysis thread: the rest of the segmentation (edge placement, clean-up, moments),
+  // tracking, measurement, publishing; then the slot goes back to the ring (and a lent frame to
+  // the camera).
   void analyse() noexcept {
     startThread("pc-analysis", 0);
     auto last_status = Clock::now();
     std::int64_t last_processed = 0;
     const auto interval = std::chrono::duration<double>(config.status_interval_s);
     bool failed = false;
+    for (;;) {
+      std::int32_t w = kEndOfWork;
+      const bool got = work_full.wait_dequeue_timed(w, kWait);
+      if (Clock::now() - last_status >= interval) publishStatusNow(last_status, last_processed);
+      if (!got) continue;
+      if (w == kEndOfWork) break;
+      Work& job = work[static_cast<std::size_t>(w)];
+      if (job.rows_end > job.rows_begin) {  // follow the pixel thread's background update
+        const auto offset = static_cast<std::size_t>(job.rows_begin) * static_cast<std::size_t>(frame_width);
+        const auto count = static_cast<std::size_t>(job.rows_end - job.rows_begin) * static_cast<std::size_t>(frame_width);
+        std::memcpy(analysis_background.data() + offset, job.background_rows.data() + offset,
+                    count * sizeof(std::uint16_t));
+      }
+      camera::FrameSlot& slot = ring.slot(job.slot);
+      const bool corrupt = job.kind == Work::Kind::corrupt || failed;
+      if (!corrupt && job.kind == Work::Kind::segmented) {
+        try {
+          finishFrame(job, slot, ImageView16{analysis_background.data(), frame_width, frame_height, frame_width});
+        } catch (...) {  // set-up work (tracker allocation) on the first segmented frame
+          std::lock_guard lock(mutex);
+          error = std::current_exception();
+          failed = true;
+          stop.store(true);
+        }
+      }
+      // The last read of the frame's pixels is over: a lent buffer goes back to the camera now,
+      // not when the slot is next grabbed into (a driver's buffer pool must not wait for that).
+      if (slot.isLent()) camera.returnFrame(slot);
+      ring.release(job.slot);
+      work_free.try_enqueue(w);
+      if (corrupt) frames_corrupt_ana.fetch_add(1, std::memory_order_release);
+      else frames_processed.fetch_add(1, std::memory_order_release);
+    }
+    tracker.finishAll(*this);
+    publishStatusNow(last_status, last_processed);
+  }
+
+  // The analysis thread alone (analysis_threads = 1): both halves of every frame, one after the
+  // other, against the background as it is.
+  void analyseAlone() noexcept {
+    startThread("pc-analysis", 0);
+    auto last_status = Clock::now();
+    std::int64_t last_processed = 0;
+    const auto interval = std::chrono::duration<double>(config.status_interval_s);
+    bool failed = false;
+    Work& job = work.front();
     for (;;) {
       std::int32_t index = -1;
       const bool got = ring.waitPopFull(index, kWait);
@@ -277,18 +463,23 @@ struct Pipeline::Impl final : TrackSink {
       camera::FrameSlot& slot = ring.slot(index);
       const ImageView16 frame = viewOf(slot);
       if (frame.width != frame_width || frame.height != frame_height || failed) {
+        if (slot.isLent()) camera.returnFrame(slot);
         frames_corrupt_ana.fetch_add(1, std::memory_order_release);
         ring.release(index);
         continue;
       }
       try {
-        processFrame(slot, frame);
+        job.geometry_now = false;
+        if (prepareFrame(frame, job) == Work::Kind::segmented) finishFrame(job, slot, background.image());
       } catch (...) {  // set-up work (geometry, tracker allocation) on the first ready frame
         std::lock_guard lock(mutex);
         error = std::current_exception();
         failed = true;
         stop.store(true);
       }
+      // The last read of the frame's pixels is over: a lent buffer goes back to the camera now,
+      // not when the slot is next grabbed into (a driver's buffer pool must not wait for that).
+      if (slot.isLent()) camera.returnFrame(slot);
       ring.release(index);
       frames_processed.fetch_add(1, std::memory_order_release);
     }
@@ -296,17 +487,14 @@ struct Pipeline::Impl final : TrackSink {
     publishStatusNow(last_status, last_processed);
   }
 
-  void processFrame(const camera::FrameSlot& slot, const ImageView16& frame) {
-    background.update(frame);
-    if (!background.ready()) return;
-    if (!geometry_ready) setUpGeometry();
-    const double threshold = segmenter.thresholdFor(background.noiseSigma());
-    const auto objects = segmenter.segment(frame, background.image(), threshold);
+  void finishFrame(const Work& job, const camera::FrameSlot& slot, const ImageView16& bg) {
+    if (job.geometry_now) acceptGeometry();
+    const auto objects = segmenter.finish(job.handoff, viewOf(slot), bg);
     const auto& c = segmenter.counters();
     rejected_edge.store(c.rejected_edge, std::memory_order_relaxed);
     rejected_small.store(c.rejected_small, std::memory_order_relaxed);
     rejected_large.store(c.rejected_large, std::memory_order_relaxed);
-    tracker.update(slot.info, objects, frame.width, *this);
+    tracker.update(slot.info, objects, frame_width, *this);
   }
 };
 
@@ -332,9 +520,13 @@ void Pipeline::run() {
   Impl& im = *impl_;
   im.camera.start();  // throws CameraError: nothing measured yet
   im.camera_state.store(1);
-  std::thread analysis([&im] { im.analyse(); });
+  const bool split = im.config.analysis_threads > 1;
+  std::thread analysis([&im, split] { split ? im.analyse() : im.analyseAlone(); });
+  std::thread pixels;
+  if (split) pixels = std::thread([&im] { im.pixels(); });
   std::thread acquisition([&im] { im.acquire(); });
   acquisition.join();
+  if (pixels.joinable()) pixels.join();
   analysis.join();
   im.camera.stop();
   std::exception_ptr err;

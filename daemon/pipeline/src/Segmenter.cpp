@@ -163,13 +163,25 @@ Segmenter::Segmenter(const SegmentationConfig& config, double pixel_size_um, dou
   components_.resize(run_capacity);
   objects_.resize(static_cast<std::size_t>(config.max_objects));
   final_runs_.resize(2 * run_capacity + 64);
-  comp_runs_.resize(run_capacity);
   refined_runs_.resize(run_capacity);
   median_scratch_.resize(64);
   const std::size_t bit_rows = h + 2 * (static_cast<std::size_t>(config.opening_radius_px) + 1) + 2;
   bits_.assign(bit_rows * kMaxWords, 0);
   bits_tmp_.assign(bit_rows * kMaxWords, 0);
   bits_reach_.assign(bit_rows * kMaxWords, 0);
+  handoff_ = makeHandoff();
+}
+
+SegmentHandoff Segmenter::makeHandoff() const {
+  SegmentHandoff h;
+  // Edge placement never splits a run, so a frame's kept runs are at most its detected runs;
+  // every kept component has at least kNoiseAreaPx pixels.
+  const std::size_t w = static_cast<std::size_t>(max_width_);
+  const std::size_t hh = static_cast<std::size_t>(max_height_);
+  const std::size_t run_capacity = hh * (w / 2 + 1);
+  h.runs_.resize(run_capacity);
+  h.components_.resize(std::min(run_capacity, w * hh / static_cast<std::size_t>(kNoiseAreaPx) + 1));
+  return h;
 }
 
 void Segmenter::setBand(int y_begin, int y_end) noexcept {
@@ -267,27 +279,23 @@ void Segmenter::labelRuns() noexcept {
   }
 }
 
-void Segmenter::gatherRuns(const Component& c) noexcept {
-  comp_run_count_ = 0;
-  for (std::int32_t k = 0; k < c.run_count; ++k)
-    comp_runs_[comp_run_count_++] = raw_runs_[static_cast<std::size_t>(order_[static_cast<std::size_t>(c.run_offset + k)])];
-}
-
 // Moves the object's edge to where its difference to the background crosses edge_fraction of
 // the object's median difference: for a blurred edge that is where the true outline
 // lies, whatever the detection threshold. Keeps only pixels of the detected component.
-void Segmenter::refineEdge(Component& c, const ImageView16& frame, const ImageView16& background,
-                           int threshold) noexcept {
+const PixelRun* Segmenter::refineEdge(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t& count,
+                                     const ImageView16& frame, const ImageView16& background, int threshold) noexcept {
   switch (config_.polarity) {
-    case Polarity::dark: refineEdgeFor<Polarity::dark>(c, frame, background, threshold); break;
-    case Polarity::bright: refineEdgeFor<Polarity::bright>(c, frame, background, threshold); break;
-    case Polarity::both: refineEdgeFor<Polarity::both>(c, frame, background, threshold); break;
+    case Polarity::dark: return refineEdgeFor<Polarity::dark>(c, runs, count, frame, background, threshold);
+    case Polarity::bright: return refineEdgeFor<Polarity::bright>(c, runs, count, frame, background, threshold);
+    case Polarity::both: return refineEdgeFor<Polarity::both>(c, runs, count, frame, background, threshold);
   }
+  return runs;
 }
 
 template <Polarity P>
-void Segmenter::refineEdgeFor(Component& c, const ImageView16& frame, const ImageView16& background,
-                              int threshold) noexcept {
+const PixelRun* Segmenter::refineEdgeFor(const SegmentHandoff::Component& c, const PixelRun* comp_runs,
+                                         std::size_t& comp_run_count, const ImageView16& frame,
+                                         const ImageView16& background, int threshold) noexcept {
   auto diff = [](const std::uint16_t* fr, const std::uint16_t* br, int x) -> int {
     const int f = fr[x];
     const int b = br[x];
@@ -301,8 +309,8 @@ void Segmenter::refineEdgeFor(Component& c, const ImageView16& frame, const Imag
   const auto area = static_cast<std::size_t>(c.raw_area_px);
   const std::size_t stride = std::max<std::size_t>(1, area / 49);
   std::size_t m = 0, seen = 0;
-  for (std::size_t k = 0; k < comp_run_count_ && m < median_scratch_.size(); ++k) {
-    const PixelRun& r = comp_runs_[k];
+  for (std::size_t k = 0; k < comp_run_count && m < median_scratch_.size(); ++k) {
+    const PixelRun& r = comp_runs[k];
     const std::uint16_t* fr = frame.row(r.y);
     const std::uint16_t* br = background.row(r.y);
     const auto len = static_cast<std::size_t>(r.x_end - r.x_begin);
@@ -312,17 +320,17 @@ void Segmenter::refineEdgeFor(Component& c, const ImageView16& frame, const Imag
       median_scratch_[m++] = diff(fr, br, r.x_begin + static_cast<int>(j));
     seen += len;
   }
-  if (m == 0) return;
+  if (m == 0) return comp_runs;
   auto mid = median_scratch_.begin() + static_cast<long>(m / 2);
   std::nth_element(median_scratch_.begin(), mid, median_scratch_.begin() + static_cast<long>(m));
   const int level = std::max(threshold, static_cast<int>(config_.edge_fraction * *mid));
-  if (level <= threshold || level > 65535) return;
+  if (level <= threshold || level > 65535) return comp_runs;
   // Move each run's ends inwards to the first pixel beyond `level`: only the rim is read. Pixels
   // inside a run that dip below the level stay (they would be filled as holes anyway), so runs
   // never split and the interior texture of a cell cannot fragment it.
   std::size_t out = 0;
-  for (std::size_t k = 0; k < comp_run_count_; ++k) {
-    const PixelRun r = comp_runs_[k];
+  for (std::size_t k = 0; k < comp_run_count; ++k) {
+    const PixelRun r = comp_runs[k];
     const std::uint16_t* fr = frame.row(r.y);
     const std::uint16_t* br = background.row(r.y);
     int lo = r.x_begin;
@@ -331,11 +339,12 @@ void Segmenter::refineEdgeFor(Component& c, const ImageView16& frame, const Imag
     while (hi > lo && diff(fr, br, hi - 1) <= level) --hi;
     if (hi > lo) refined_runs_[out++] = PixelRun{r.y, lo, hi};
   }
-  std::swap(comp_runs_, refined_runs_);  // swaps the buffers' pointers, no allocation
-  comp_run_count_ = out;
+  comp_run_count = out;
+  return refined_runs_.data();
 }
 
-bool Segmenter::cleanUp(Component& c, DetectedObject& out) noexcept {
+bool Segmenter::cleanUp(const SegmentHandoff::Component& c, const PixelRun* comp_runs, std::size_t comp_run_count,
+                        DetectedObject& out) noexcept {
   QuarterMoments moments;
   out.run_begin = static_cast<std::uint32_t>(final_run_count_);
   out.run_count = 0;
@@ -350,7 +359,7 @@ bool Segmenter::cleanUp(Component& c, DetectedObject& out) noexcept {
   const int rc = config_.closing_radius_px;
   const bool need_fill = config_.fill_holes && (c.multi_run_rows || rc > 0);
   if (r == 0 && rc == 0 && !need_fill) {
-    for (std::size_t k = 0; k < comp_run_count_; ++k) emit(comp_runs_[k].y, comp_runs_[k].x_begin, comp_runs_[k].x_end);
+    for (std::size_t k = 0; k < comp_run_count; ++k) emit(comp_runs[k].y, comp_runs[k].x_begin, comp_runs[k].x_end);
     out.shape = surface::describe(moments.raw());
     return moments.n > 0;
   }
@@ -360,7 +369,7 @@ bool Segmenter::cleanUp(Component& c, DetectedObject& out) noexcept {
   const int words = (bw + 63) / 64;
   if (words > kMaxWords) {
     // Far larger than any cell: measure the runs as they are, it will be rejected as too large.
-    for (std::size_t k = 0; k < comp_run_count_; ++k) emit(comp_runs_[k].y, comp_runs_[k].x_begin, comp_runs_[k].x_end);
+    for (std::size_t k = 0; k < comp_run_count; ++k) emit(comp_runs[k].y, comp_runs[k].x_begin, comp_runs[k].x_end);
     out.shape = surface::describe(moments.raw());
     return moments.n > 0;
   }
@@ -368,8 +377,8 @@ bool Segmenter::cleanUp(Component& c, DetectedObject& out) noexcept {
     // Every cell: the box row is one word; the same operations, on registers.
     std::uint64_t* bits = bits_.data();
     std::fill(bits, bits + bh, 0ULL);
-    for (std::size_t k = 0; k < comp_run_count_; ++k) {
-      const PixelRun& run = comp_runs_[k];
+    for (std::size_t k = 0; k < comp_run_count; ++k) {
+      const PixelRun& run = comp_runs[k];
       const int c0 = run.x_begin - c.x0 + pad;
       const int n = run.x_end - run.x_begin;
       bits[run.y - c.y0 + pad] |= (n >= 64 ? ~0ULL : ((1ULL << n) - 1)) << c0;
@@ -392,8 +401,8 @@ bool Segmenter::cleanUp(Component& c, DetectedObject& out) noexcept {
   std::uint64_t* bits = bits_.data();
   std::uint64_t* tmp = bits_tmp_.data();
   std::fill(bits, bits + static_cast<std::size_t>(bh) * words, 0ULL);
-  for (std::size_t k = 0; k < comp_run_count_; ++k) {
-    const PixelRun& run = comp_runs_[k];
+  for (std::size_t k = 0; k < comp_run_count; ++k) {
+    const PixelRun& run = comp_runs[k];
     setBits(bits + static_cast<std::size_t>(run.y - c.y0 + pad) * words, run.x_begin - c.x0 + pad,
             run.x_end - c.x0 + pad);
   }
@@ -570,15 +579,42 @@ void Segmenter::cleanUpOneWord(int bw, int bh, bool need_fill) noexcept {
   for (int k = 0; k < r; ++k) morph(false);
 }
 
-void Segmenter::measureComponents(const ImageView16& frame, const ImageView16& background, int threshold) noexcept {
+void Segmenter::prepareComponents(const ImageView16& frame, const ImageView16& /*background*/, int /*threshold*/,
+                                  SegmentHandoff& out) noexcept {
   const int frame_width = frame.width;
   const int frame_height = frame.height;
   const int band_top = std::min(band_begin_, frame_height);
   const int band_bottom = std::min(band_end_, frame_height);
+  // Every component big enough to be kept, with its runs gathered: which of them finish()
+  // keeps within max_objects depends on the clean-up, so the cap is applied there.
   for (std::size_t k = 0; k < component_count_; ++k) {
-    Component& c = components_[k];
+    const Component& c = components_[k];
     if (c.raw_area_px < kNoiseAreaPx) continue;
-    c.touches_edge = c.x0 <= 0 || c.x1 >= frame_width || c.y0 <= band_top || c.y1 >= band_bottom;
+    SegmentHandoff::Component& h = out.components_[out.component_count_++];
+    h.x0 = c.x0;
+    h.y0 = c.y0;
+    h.x1 = c.x1;
+    h.y1 = c.y1;
+    h.run_begin = static_cast<std::uint32_t>(out.run_count_);
+    h.run_count = static_cast<std::uint32_t>(c.run_count);
+    h.raw_area_px = c.raw_area_px;
+    h.touches_edge = c.x0 <= 0 || c.x1 >= frame_width || c.y0 <= band_top || c.y1 >= band_bottom;
+    h.multi_run_rows = c.multi_run_rows;
+    PixelRun* dst = out.runs_.data() + out.run_count_;
+    for (std::int32_t r = 0; r < c.run_count; ++r)
+      dst[r] = raw_runs_[static_cast<std::size_t>(order_[static_cast<std::size_t>(c.run_offset + r)])];
+    out.run_count_ += static_cast<std::size_t>(c.run_count);
+  }
+}
+
+std::span<const DetectedObject> Segmenter::finish(const SegmentHandoff& in, const ImageView16& frame,
+                                                  const ImageView16& background) noexcept {
+  object_count_ = 0;
+  final_run_count_ = 0;
+  ++counters_.frames;
+  if (!in.valid_) return {};
+  for (std::size_t k = 0; k < in.component_count_; ++k) {
+    const SegmentHandoff::Component& c = in.components_[k];
     if (object_count_ >= objects_.size()) {
       ++counters_.objects_overflow;
       continue;
@@ -588,9 +624,10 @@ void Segmenter::measureComponents(const ImageView16& frame, const ImageView16& b
     o.bbox_y0 = c.y0;
     o.bbox_x1 = c.x1;
     o.bbox_y1 = c.y1;
-    gatherRuns(c);
-    if (config_.edge_fraction > 0.0) refineEdge(c, frame, background, threshold);
-    if (!cleanUp(c, o)) {
+    std::size_t run_count = c.run_count;
+    const PixelRun* runs = in.runs_.data() + c.run_begin;
+    if (config_.edge_fraction > 0.0) runs = refineEdge(c, runs, run_count, frame, background, in.threshold_);
+    if (!cleanUp(c, runs, run_count, o)) {
       final_run_count_ = o.run_begin;  // noise: opened away completely
       continue;
     }
@@ -611,24 +648,32 @@ void Segmenter::measureComponents(const ImageView16& frame, const ImageView16& b
     }
     ++object_count_;
   }
+  return {objects_.data(), object_count_};
+}
+
+void Segmenter::prepare(const ImageView16& frame, const ImageView16& background, double threshold_grey,
+                        SegmentHandoff& out) noexcept {
+  raw_run_count_ = 0;
+  component_count_ = 0;
+  out.component_count_ = 0;
+  out.run_count_ = 0;
+  out.valid_ = false;
+  if (frame.empty() || frame.width > max_width_ || frame.height > max_height_ ||
+      background.width != frame.width || background.height != frame.height) {
+    return;
+  }
+  out.valid_ = true;
+  const int t = static_cast<int>(std::floor(threshold_grey));
+  out.threshold_ = t;
+  thresholdRows(frame, background, t);
+  labelRuns();
+  prepareComponents(frame, background, t, out);
 }
 
 std::span<const DetectedObject> Segmenter::segment(const ImageView16& frame, const ImageView16& background,
                                                    double threshold_grey) noexcept {
-  raw_run_count_ = 0;
-  component_count_ = 0;
-  object_count_ = 0;
-  final_run_count_ = 0;
-  ++counters_.frames;
-  if (frame.empty() || frame.width > max_width_ || frame.height > max_height_ ||
-      background.width != frame.width || background.height != frame.height) {
-    return {};
-  }
-  const int t = static_cast<int>(std::floor(threshold_grey));
-  thresholdRows(frame, background, t);
-  labelRuns();
-  measureComponents(frame, background, t);
-  return {objects_.data(), object_count_};
+  prepare(frame, background, threshold_grey, handoff_);
+  return finish(handoff_, frame, background);
 }
 
 }  // namespace parachute::pipeline

@@ -27,6 +27,16 @@ TEST(PipelineConfig, RejectsANonPositivePixelSizeNamingTheKey) {
   EXPECT_NE(messageOf(c).find("geometry.pixel_size_um = -0.3"), std::string::npos) << messageOf(c);
 }
 
+TEST(PipelineConfig, AcceptsOneOrTwoAnalysisThreadsOnly) {
+  PipelineConfig c;
+  c.analysis_threads = 0;
+  EXPECT_NE(messageOf(c).find("analysis_threads = 0"), std::string::npos) << messageOf(c);
+  c.analysis_threads = 3;
+  EXPECT_NE(messageOf(c).find("analysis_threads = 3"), std::string::npos) << messageOf(c);
+  c.analysis_threads = 2;
+  EXPECT_EQ(messageOf(c), "");
+}
+
 TEST(PipelineConfig, RejectsARealtimePriorityOutsideTheFifoRange) {
   PipelineConfig c;
   c.realtime_priority = 99;  // the acquisition thread runs one above: 100 does not exist

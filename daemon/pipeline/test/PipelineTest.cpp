@@ -24,10 +24,18 @@ constexpr double kPixelUm = 0.325;
 
 // Cells 14 x 9 px, entering at the left every `spacing` frames at `u_mm_s`, drawn on a channel
 // between rows 13 and 35 (the whole ROI inside the channel).
+// With `lend_buffers` > 0 the camera draws into a pool of its own buffers and lends them to slots
+// that accept lent frames (zero-copy, as a DMA driver would), checking that each comes back once.
 class DrawnCamera final : public camera::Camera {
  public:
-  DrawnCamera(bool live, int frames, int cells, int spacing, double u_mm_s)
-      : frames_(frames), cells_(cells), spacing_(spacing), u_px_per_frame_(u_mm_s * 1000.0 / kPixelUm / kFps) {
+  DrawnCamera(bool live, int frames, int cells, int spacing, double u_mm_s, int lend_buffers = 0)
+      : frames_(frames),
+        cells_(cells),
+        spacing_(spacing),
+        u_px_per_frame_(u_mm_s * 1000.0 / kPixelUm / kFps),
+        pool_(static_cast<std::size_t>(lend_buffers)),
+        busy_(static_cast<std::size_t>(lend_buffers)) {
+    for (auto& b : pool_) b.create(kHeight, kWidth, CV_16U);
     info_.uri = "drawn:";
     info_.model = "test drawing";
     info_.sensor_width = kWidth;
@@ -43,7 +51,24 @@ class DrawnCamera final : public camera::Camera {
   void stop() noexcept override {}
   camera::FrameStatus grab(camera::FrameSlot& slot, std::chrono::microseconds) noexcept override {
     if (next_ >= frames_) return camera::FrameStatus::end_of_stream;
-    cv::Mat img(kHeight, kWidth, CV_16U, slot.pixels, static_cast<std::size_t>(slot.stride_px) * 2);
+    if (slot.isLent()) lent_slot_reused_.fetch_add(1);  // the owner must give it back first
+    cv::Mat img;
+    if (!pool_.empty() && slot.accepts_lent) {
+      std::size_t b = 0;
+      while (b < busy_.size() && busy_[b].load()) ++b;
+      if (b == busy_.size()) {  // every buffer is out: the consumer holds more than it may
+        pool_exhausted_.fetch_add(1);
+        return camera::FrameStatus::timeout;
+      }
+      busy_[b].store(true);
+      img = pool_[b];
+      slot.lent_pixels = pool_[b].ptr<std::uint16_t>();
+      slot.lent_stride_px = kWidth;
+      slot.lend_token = b + 1;
+      lent_.fetch_add(1);
+    } else {
+      img = cv::Mat(kHeight, kWidth, CV_16U, slot.pixels, static_cast<std::size_t>(slot.stride_px) * 2);
+    }
     bg_.copyTo(img);
     for (int k = 0; k < cells_; ++k) {
       const double x = cellX(k, next_);
@@ -59,6 +84,25 @@ class DrawnCamera final : public camera::Camera {
     ++next_;
     return camera::FrameStatus::ok;
   }
+  void returnFrame(camera::FrameSlot& slot) noexcept override {
+    if (!slot.isLent()) return;
+    const std::size_t b = slot.lend_token - 1;
+    if (b >= busy_.size() || !busy_[b].exchange(false)) bad_returns_.fetch_add(1);
+    returned_.fetch_add(1);
+    slot.lent_pixels = nullptr;
+    slot.lent_stride_px = 0;
+    slot.lend_token = 0;
+  }
+  int lent() const { return lent_.load(); }
+  int returned() const { return returned_.load(); }
+  int badReturns() const { return bad_returns_.load(); }
+  int poolExhausted() const { return pool_exhausted_.load(); }
+  int lentSlotReused() const { return lent_slot_reused_.load(); }
+  int outstanding() const {
+    int n = 0;
+    for (const auto& b : busy_) n += b.load() ? 1 : 0;
+    return n;
+  }
   // Cells enter after the background warm-up (frame 40).
   double cellX(int k, int frame) const { return -20.0 + u_px_per_frame_ * (frame - 40 - k * spacing_); }
   int firstSteadyFrame(int k, double steady_x_um) const {
@@ -72,6 +116,9 @@ class DrawnCamera final : public camera::Camera {
   int frames_, cells_, spacing_;
   double u_px_per_frame_;
   int next_ = 0;
+  std::vector<cv::Mat> pool_;
+  std::vector<std::atomic<bool>> busy_;
+  std::atomic<int> lent_{0}, returned_{0}, bad_returns_{0}, pool_exhausted_{0}, lent_slot_reused_{0};
 };
 
 struct Collector final : results::ResultPublisher {
@@ -183,6 +230,77 @@ TEST(Pipeline, StopDrainsTheRingAndPublishesEveryCellInTheSteadyRegion) {
   EXPECT_EQ(measured, expected);
   EXPECT_EQ(s.cells_total, static_cast<std::int64_t>(pub.cells.size()));
 }
+
+TEST(Pipeline, ReadsLentFramesInPlaceAndGivesEachBackOnceWithTheSameResultsAsCopiedFrames) {
+  DrawnCamera copying(/*live*/ false, 400, 6, 40, 5.0);
+  Collector copied;
+  Pipeline(testConfig(), copying, analytic(), copied).run();
+
+  // Ring of 8 slots + scratch: the pipeline never holds more than 9 lent buffers at once.
+  DrawnCamera lending(/*live*/ false, 400, 6, 40, 5.0, /*lend_buffers*/ 9);
+  Collector lent;
+  Pipeline p(testConfig(), lending, analytic(), lent);
+  p.run();
+  EXPECT_EQ(p.status().frames_processed, 400);
+  EXPECT_EQ(lending.lent(), 400);
+  EXPECT_EQ(lending.returned(), 400);
+  EXPECT_EQ(lending.outstanding(), 0);
+  EXPECT_EQ(lending.badReturns(), 0);
+  EXPECT_EQ(lending.poolExhausted(), 0);
+  EXPECT_EQ(lending.lentSlotReused(), 0);
+  ASSERT_EQ(lent.cells.size(), copied.cells.size());
+  ASSERT_EQ(lent.cells.size(), 6u);
+  for (std::size_t k = 0; k < lent.cells.size(); ++k) {
+    EXPECT_EQ(lent.cells[k].ta_mean, copied.cells[k].ta_mean);
+    EXPECT_EQ(lent.cells[k].eps_mean, copied.cells[k].eps_mean);
+    EXPECT_EQ(lent.cells[k].u_cell_mean_mm_s, copied.cells[k].u_cell_mean_mm_s);
+    EXPECT_EQ(lent.cells[k].frames_used, copied.cells[k].frames_used);
+  }
+  EXPECT_EQ(lent.points.size(), copied.points.size());
+}
+
+class PipelineThreads : public ::testing::TestWithParam<int> {};
+
+TEST_P(PipelineThreads, GivesBackLentFramesThatItDropsAndTheCountersStillAddUp) {
+  DrawnCamera cam(/*live*/ true, 1500, 6, 40, 5.0, /*lend_buffers*/ 3);
+  Collector pub;
+  pub.cell_delay = std::chrono::milliseconds(30);
+  PipelineConfig c = testConfig();
+  c.ring.slot_count = 2;
+  c.analysis_threads = GetParam();
+  Pipeline p(c, cam, analytic(), pub);
+  p.run();
+  const results::DaemonStatus s = p.status();
+  EXPECT_EQ(s.frames_in, 1500);
+  EXPECT_GT(s.frames_dropped, 0);
+  EXPECT_EQ(s.frames_in, s.frames_processed + s.frames_dropped + s.frames_corrupt + s.frames_in_flight);
+  EXPECT_EQ(s.frames_in_flight, 0);
+  EXPECT_EQ(cam.lent(), 1500);
+  EXPECT_EQ(cam.returned(), 1500);
+  EXPECT_EQ(cam.outstanding(), 0);
+  EXPECT_EQ(cam.badReturns(), 0);
+  EXPECT_EQ(cam.poolExhausted(), 0);
+}
+
+TEST_P(PipelineThreads, ReplayMeasuresEveryCellAndGivesBackEveryLentFrame) {
+  DrawnCamera cam(/*live*/ false, 400, 6, 40, 5.0, /*lend_buffers*/ 9);
+  Collector pub;
+  PipelineConfig c = testConfig();
+  c.analysis_threads = GetParam();
+  Pipeline p(c, cam, analytic(), pub);
+  p.run();
+  const results::DaemonStatus s = p.status();
+  EXPECT_EQ(s.frames_in, 400);
+  EXPECT_EQ(s.frames_processed, 400);
+  EXPECT_EQ(s.frames_in_flight, 0);
+  EXPECT_EQ(cam.returned(), 400);
+  EXPECT_EQ(cam.outstanding(), 0);
+  EXPECT_EQ(cam.badReturns(), 0);
+  EXPECT_EQ(pub.cells.size(), 6u);
+  EXPECT_TRUE(p.geometry().valid);
+}
+
+INSTANTIATE_TEST_SUITE_P(AnalysisThreads, PipelineThreads, ::testing::Values(1, 2));
 
 TEST(Pipeline, RefusesASteadyRegionOutsideTheRoiAtConstruction) {
   DrawnCamera cam(false, 10, 1, 40, 5.0);

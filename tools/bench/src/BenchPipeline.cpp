@@ -64,6 +64,9 @@ json runJson(const bench::PipelineRunResult& r) {
           {"frames_dropped", r.status.frames_dropped},
           {"frames_corrupt", r.status.frames_corrupt},
           {"frames_in_flight", r.status.frames_in_flight},
+          {"camera_copies_frames", r.copy_frames},
+          {"frames_lent", r.frames_lent},
+          {"frames_returned", r.frames_returned},
           {"camera_overruns", r.camera_overruns},
           {"camera_max_late_us", r.camera_max_late_us},
           {"wall_s", r.wall_s},
@@ -73,6 +76,7 @@ json runJson(const bench::PipelineRunResult& r) {
           {"cpu_s", r.cpu_s},
           {"cpu_us_per_frame", r.cpuUsPerFrame()},
           {"cpu_acquire_us_per_frame", r.cpu_acquire_us_per_frame},
+          {"cpu_pixels_us_per_frame", r.cpu_pixels_us_per_frame},
           {"cpu_analysis_us_per_frame", r.cpu_analysis_us_per_frame},
           {"cpu_sinks_us_per_frame", r.cpu_sinks_us_per_frame},
           {"latency_samples", r.latency_samples},
@@ -97,11 +101,17 @@ void printRun(const char* title, const bench::PipelineRunResult& r) {
               static_cast<long long>(s.frames_processed), static_cast<long long>(s.frames_dropped),
               static_cast<long long>(s.frames_corrupt), static_cast<long long>(s.frames_in_flight),
               static_cast<long long>(s.frames_in));
+  if (r.copy_frames)
+    std::printf("  camera          copies every frame into a ring slot\n");
+  else
+    std::printf("  camera          zero-copy: %llu frames lent to the ring, %llu given back\n",
+                static_cast<unsigned long long>(r.frames_lent), static_cast<unsigned long long>(r.frames_returned));
   std::printf("  throughput      %.0f frames/s, %.0f cells/s (%lld cells in %.2f s)\n", r.framesPerS(),
               r.wall_s > 0 ? static_cast<double>(r.cells) / r.wall_s : 0.0, static_cast<long long>(r.cells), r.wall_s);
   std::printf("  CPU             %.1f us per processed frame (all threads, getrusage)\n", r.cpuUsPerFrame());
-  std::printf("  CPU by thread   acquisition %.1f, analysis %.1f, sinks %.1f us per frame\n",
-              r.cpu_acquire_us_per_frame, r.cpu_analysis_us_per_frame, r.cpu_sinks_us_per_frame);
+  std::printf("  CPU by thread   acquisition %.1f, pixels %.1f, analysis %.1f, sinks %.1f us per frame\n",
+              r.cpu_acquire_us_per_frame, r.cpu_pixels_us_per_frame, r.cpu_analysis_us_per_frame,
+              r.cpu_sinks_us_per_frame);
   std::printf("  latency         p50 %.0f us, p99 %.0f us, max %.0f us (%lld cells)\n", r.latency_p50_us,
               r.latency_p99_us, r.latency_max_us, static_cast<long long>(r.latency_samples));
   std::printf("  memory          RSS %.1f MB after warm-up, %.1f MB max after, %.1f MB at the end; peak %.1f MB\n",
@@ -142,6 +152,7 @@ struct Args {
   bool sweep = false;
   std::int64_t sweep_frames = 6000;
   std::string json_path;
+  bool also_copy = false;  // standard run: the pipeline once more with a copying camera
 };
 
 void writeJson(const std::string& path, const json& j) {
@@ -260,6 +271,19 @@ int runStandard(const Args& a, const surface::CalibrationSurface& surf) {
   std::printf("  note: at full speed the ring is always full (back-pressure), so this latency is queueing time\n");
   j["pipeline"] = runJson(r);
 
+  // The same pipeline with a camera that copies each frame (the driver cost zero-copy removes).
+  double copy_fps = 0;
+  if (a.also_copy) {
+    bench::PipelineRunOptions co = o;
+    co.copy_frames = !o.copy_frames;
+    const auto cr = bench::runPipeline(w.block, surf, co);
+    printRun(co.copy_frames ? "pipeline        the same, camera copying each frame into the ring:"
+                            : "pipeline        the same, camera lending each frame (zero-copy):",
+             cr);
+    j["pipeline_other_camera"] = runJson(cr);
+    copy_fps = cr.framesPerS();
+  }
+
   // Latency at a live rate.
   if (a.latency_seconds > 0) {
     checkPaceable(*w.block, a.latency_rate_hz, "--latency-rate-hz");
@@ -286,6 +310,11 @@ int runStandard(const Args& a, const surface::CalibrationSurface& surf) {
     j["cpu_ratio_reference_vs_pipeline"] = ref_cpu_us / r.cpuUsPerFrame();
     j["cpu_ratio_reference_vs_analysis_thread"] =
         r.cpu_analysis_us_per_frame > 0 ? ref_cpu_us / r.cpu_analysis_us_per_frame : 0.0;
+  }
+  if (a.also_copy && ref_fps > 0) {
+    std::printf("                the other camera mode: %.0f frames/s = %.1f x the reference\n", copy_fps,
+                copy_fps / ref_fps);
+    j["ratio_other_camera_vs_reference"] = copy_fps / ref_fps;
   }
   j["ratio_vs_reference"] = ref_fps > 0 ? fps / ref_fps : 0.0;
   j["ratio_vs_streaming_read"] = fps / stream_fps;
@@ -370,6 +399,12 @@ int main(int argc, char** argv) {
   app.add_option("--reference-frames", a.reference_frames, "frames through the OpenCV reference (default: --frames)");
   app.add_flag("!--no-reference", a.reference, "skip the OpenCV reference");
   app.add_option("--ring-slots", a.run.ring_slots, "pipeline ring slots")->capture_default_str();
+  app.add_flag("--copy-frames", a.run.copy_frames,
+               "the camera copies each frame into a ring slot (default: lends it, zero-copy)");
+  app.add_option("--analysis-threads", a.run.analysis_threads,
+                 "1: one analysis thread; 2: a pixel thread and an analysis thread")->capture_default_str();
+  app.add_flag("--also-copy", a.also_copy,
+               "standard run: the pipeline once more with the other camera mode (copying / lending)");
   std::string ring_slot;
   app.add_option("--ring-slot", ring_slot, "ring slot capacity WxH px (default: the frame size)");
   app.add_option("--camera-queue", a.run.driver_buffer_frames, "paced camera's own frame queue")->capture_default_str();

@@ -13,9 +13,14 @@ namespace parachute::bench {
 using Clock = std::chrono::steady_clock;
 
 MemoryCamera::MemoryCamera(std::shared_ptr<const FrameBlock> frames, std::int64_t total_frames,
-                           double paced_rate_hz, int driver_buffer_frames)
-    : frames_(std::move(frames)), total_(total_frames), rate_hz_(paced_rate_hz), buffer_frames_(driver_buffer_frames) {
-  const std::string uri = paced_rate_hz > 0 ? "memory:?paced=" + std::to_string(paced_rate_hz) : "memory:";
+                           double paced_rate_hz, int driver_buffer_frames, bool lend)
+    : frames_(std::move(frames)),
+      total_(total_frames),
+      rate_hz_(paced_rate_hz),
+      buffer_frames_(driver_buffer_frames),
+      lend_(lend) {
+  std::string uri = paced_rate_hz > 0 ? "memory:?paced=" + std::to_string(paced_rate_hz) : "memory:";
+  if (!lend) uri += paced_rate_hz > 0 ? "&copy=1" : "?copy=1";
   if (!frames_ || frames_->count < 1 || frames_->width < 1 || frames_->height < 1)
     throw camera::CameraError("camera '" + uri + "': the frame block is empty");
   if (total_frames < 1)
@@ -28,7 +33,7 @@ MemoryCamera::MemoryCamera(std::shared_ptr<const FrameBlock> frames, std::int64_
     throw camera::CameraError("camera '" + uri + "': driver buffer of " + std::to_string(driver_buffer_frames) +
                               " frames must be >= 1");
   info_.uri = uri;
-  info_.model = "pre-rendered frames in memory";
+  info_.model = lend ? "pre-rendered frames in memory (lent, zero-copy)" : "pre-rendered frames in memory (copied)";
   info_.sensor_width = frames_->width;
   info_.sensor_height = frames_->height;
   info_.native_format = camera::PixelFormat::mono16;
@@ -58,6 +63,8 @@ void MemoryCamera::configure(const camera::CameraSettings& s) {
 
 void MemoryCamera::start() {
   next_ = 0;
+  lent_ = 0;
+  returned_ = 0;
   overruns_ = 0;
   delivered_ = 0;
   max_late_ns_ = 0;
@@ -108,7 +115,13 @@ camera::FrameStatus MemoryCamera::grab(camera::FrameSlot& slot, std::chrono::mic
   }
   const std::int64_t k = next_++;
   const std::uint16_t* src = b.frame(k);
-  if (slot.stride_px == b.width) {
+  if (lend_ && slot.accepts_lent) {
+    // Zero-copy: the frame stays where it is; the reader reads it from the block.
+    slot.lent_pixels = src;
+    slot.lent_stride_px = b.width;
+    slot.lend_token = static_cast<std::uint64_t>(k) + 1;
+    lent_.fetch_add(1, std::memory_order_relaxed);
+  } else if (slot.stride_px == b.width) {
     std::memcpy(slot.pixels, src, b.frameBytes());
   } else {
     for (int y = 0; y < b.height; ++y)
@@ -130,6 +143,14 @@ camera::FrameStatus MemoryCamera::grab(camera::FrameSlot& slot, std::chrono::mic
   }
   delivered_.fetch_add(1, std::memory_order_relaxed);
   return camera::FrameStatus::ok;
+}
+
+void MemoryCamera::returnFrame(camera::FrameSlot& slot) noexcept {
+  if (!slot.isLent()) return;
+  slot.lent_pixels = nullptr;
+  slot.lent_stride_px = 0;
+  slot.lend_token = 0;
+  returned_.fetch_add(1, std::memory_order_relaxed);
 }
 
 }  // namespace parachute::bench

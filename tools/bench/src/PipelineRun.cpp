@@ -57,7 +57,7 @@ double quantile(std::vector<double> v, double q) {
 
 // CPU seconds (user + system) of this process's threads, summed by thread name prefix.
 struct ThreadCpu {
-  double acquire = 0, analysis = 0, sinks = 0;
+  double acquire = 0, pixels = 0, analysis = 0, sinks = 0;
 };
 ThreadCpu threadCpu() {
   ThreadCpu t;
@@ -79,6 +79,7 @@ ThreadCpu threadCpu() {
     if (std::sscanf(close + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &utime, &stime) != 2) continue;
     const double cpu = static_cast<double>(utime + stime) / tick;
     if (comm.rfind("pc-acquire", 0) == 0) t.acquire += cpu;
+    else if (comm.rfind("pc-pixels", 0) == 0) t.pixels += cpu;
     else if (comm.rfind("pc-analysis", 0) == 0) t.analysis += cpu;
     else if (comm.rfind("sink", 0) == 0) t.sinks += cpu;
   }
@@ -100,6 +101,8 @@ void PipelineRunOptions::validate(int w, int h) const {
   if (frames < 1) throw std::invalid_argument("--frames = " + std::to_string(frames) + ": must be >= 1");
   if (realtime_priority < 0 || realtime_priority > 98)
     throw std::invalid_argument("--realtime-priority = " + std::to_string(realtime_priority) + ": must be in [0, 98]");
+  if (analysis_threads < 1 || analysis_threads > 2)
+    throw std::invalid_argument("--analysis-threads = " + std::to_string(analysis_threads) + ": must be 1 or 2");
   if (ring_slots < 2 || ring_slots > 65536)
     throw std::invalid_argument("--ring-slots = " + std::to_string(ring_slots) + ": must be in [2, 65536]");
   if ((ring_slot_width_px > 0 && w > ring_slot_width_px) || (ring_slot_height_px > 0 && h > ring_slot_height_px))
@@ -122,11 +125,12 @@ void checkSinks(const PipelineRunOptions& o) {
 PipelineRunResult runPipeline(std::shared_ptr<const FrameBlock> block, const surface::CalibrationSurface& surface,
                               const PipelineRunOptions& o) {
   o.validate(block->width, block->height);
-  MemoryCamera cam(block, o.frames, o.paced_rate_hz, o.driver_buffer_frames);
+  MemoryCamera cam(block, o.frames, o.paced_rate_hz, o.driver_buffer_frames, !o.copy_frames);
 
   pipeline::PipelineConfig cfg;
   cfg.ring.slot_count = o.ring_slots;
   cfg.realtime_priority = o.realtime_priority;
+  cfg.analysis_threads = o.analysis_threads;
   cfg.ring.max_frame_width_px = o.ring_slot_width_px;
   cfg.ring.max_frame_height_px = o.ring_slot_height_px;
   if (o.entrance_x_px < 0) cfg.geometry.entrance_x_px = o.entrance_x_px;
@@ -186,7 +190,7 @@ PipelineRunResult runPipeline(std::shared_ptr<const FrameBlock> block, const sur
   std::atomic<bool> done{false};
   double rss_warm = 0, rss_max = 0;
   std::array<double, 5> trace{};
-  double cpu_acquire = 0, cpu_analysis = 0, cpu_sinks = 0;
+  double cpu_acquire = 0, cpu_pixels = 0, cpu_analysis = 0, cpu_sinks = 0;
   std::int64_t cpu_frames = 0;
   int next_mark = 0;
   std::thread monitor([&] {
@@ -197,6 +201,7 @@ PipelineRunResult runPipeline(std::shared_ptr<const FrameBlock> block, const sur
       if (s.camera_state[0] == 's' && s.camera_state[1] == 't' && s.camera_state[2] == 'r') {  // streaming
         const ThreadCpu c = threadCpu();
         cpu_acquire = c.acquire;
+        cpu_pixels = c.pixels;
         cpu_analysis = c.analysis;
         cpu_sinks = c.sinks;
         cpu_frames = s.frames_processed;
@@ -233,6 +238,7 @@ PipelineRunResult runPipeline(std::shared_ptr<const FrameBlock> block, const sur
   if (cpu_frames > 0) {
     const double per = 1e6 / static_cast<double>(cpu_frames);
     r.cpu_acquire_us_per_frame = cpu_acquire * per;
+    r.cpu_pixels_us_per_frame = cpu_pixels * per;
     r.cpu_analysis_us_per_frame = cpu_analysis * per;
     r.cpu_sinks_us_per_frame = cpu_sinks * per;
   }
@@ -242,6 +248,9 @@ PipelineRunResult runPipeline(std::shared_ptr<const FrameBlock> block, const sur
   r.latency_p50_us = quantile(lat, 0.50);
   r.latency_p99_us = quantile(lat, 0.99);
   r.latency_max_us = lat.empty() ? 0 : *std::max_element(lat.begin(), lat.end());
+  r.copy_frames = o.copy_frames;
+  r.frames_lent = cam.lent();
+  r.frames_returned = cam.returned();
   r.camera_overruns = cam.overruns();
   r.camera_max_late_us = 1e-3 * static_cast<double>(cam.maxLateNs());
   r.warnings = pipe.warnings();

@@ -89,11 +89,23 @@ class Camera {
   virtual void start() = 0;
   virtual void stop() noexcept = 0;
 
-  /// Fills `slot` with the next frame: writes pixels and slot.info, and returns slot.info.status.
+  /// Fills `slot` with the next frame: writes pixels (or, where the slot accepts it and the
+  /// camera can, lends its own buffer: see FrameSlot) and slot.info, and returns slot.info.status.
   /// Blocks up to `timeout` (a paced source sleeps until the frame is due). Never throws and
   /// never allocates. A frame larger than the slot's capacity is reported as corrupt.
   /// Call from one thread only (the acquisition thread).
   virtual FrameStatus grab(FrameSlot& slot, std::chrono::microseconds timeout) noexcept = 0;
+
+  /// Gives back the buffer that grab() lent into `slot` (slot.isLent(); see FrameSlot) and
+  /// clears the slot's lent fields; the camera may then refill that buffer. Call exactly once per
+  /// lent frame, after the last read of its pixels. Thread-safe with grab() (the thread that
+  /// analysed the frame may call it), never blocks, never throws, never allocates. A slot that
+  /// is not lent is left as it is. The default (a camera that never lends) only clears the fields.
+  virtual void returnFrame(FrameSlot& slot) noexcept {
+    slot.lent_pixels = nullptr;
+    slot.lent_stride_px = 0;
+    slot.lend_token = 0;
+  }
 
   /// Software trigger (TriggerMode::software). Thread-safe. Default: unsupported, no-op.
   virtual void softwareTrigger() noexcept {}

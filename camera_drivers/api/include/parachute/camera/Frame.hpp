@@ -51,17 +51,34 @@ struct FrameInfo {
 
 /// A non-owning view of one preallocated slot. Row-major, uint16 per pixel, `stride_px` >= width.
 /// The camera writes at most `capacity_width` x `capacity_height` pixels; it never reallocates.
+///
+/// Zero-copy delivery (optional, both sides opt in). The slot's owner sets `accepts_lent` when
+/// it can take a frame that stays in the camera's own memory (a driver's DMA buffers, a recording
+/// already in memory). A camera that can lend then leaves `pixels` untouched and points
+/// `lent_pixels` (row stride `lent_stride_px`) at its buffer, filling `info` as usual; it lends
+/// only with FrameStatus::ok. The lent buffer stays valid and unchanged until the owner gives it
+/// back with Camera::returnFrame(slot), exactly once per lent frame. `lent_pixels == nullptr`:
+/// the frame is in `pixels` (every camera that does not lend, and every slot that does not accept).
+/// Readers use data() / dataStridePx(), which are right in both cases.
 struct FrameSlot {
   std::uint16_t* pixels = nullptr;
   int capacity_width = 0;
   int capacity_height = 0;
   int stride_px = 0;
   FrameInfo info{};
+  bool accepts_lent = false;                  ///< set by the slot's owner
+  const std::uint16_t* lent_pixels = nullptr; ///< set by a lending camera's grab()
+  int lent_stride_px = 0;
+  std::uint64_t lend_token = 0;               ///< the camera's own handle on the lent buffer
 
   std::uint16_t* row(int y) noexcept { return pixels + static_cast<std::ptrdiff_t>(y) * stride_px; }
   const std::uint16_t* row(int y) const noexcept {
     return pixels + static_cast<std::ptrdiff_t>(y) * stride_px;
   }
+  /// The frame's pixels, wherever they are (lent buffer or `pixels`).
+  const std::uint16_t* data() const noexcept { return lent_pixels != nullptr ? lent_pixels : pixels; }
+  int dataStridePx() const noexcept { return lent_pixels != nullptr ? lent_stride_px : stride_px; }
+  bool isLent() const noexcept { return lent_pixels != nullptr; }
 };
 
 }  // namespace parachute::camera

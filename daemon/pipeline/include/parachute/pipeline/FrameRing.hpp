@@ -8,6 +8,11 @@
 // Waiting uses the queues' semaphores (a short bounded spin, then the OS): no busy-spinning.
 // Thread safety: exactly one producer thread calls acquire*/pushFull/scratch, exactly one
 // consumer thread calls popFull/release. Allocates in the constructor only.
+//
+// Every slot (and the scratch slot) accepts lent frames (camera::FrameSlot::accepts_lent): a
+// camera that can lend its own buffer (zero-copy) does so, and whoever finishes with the slot
+// gives the buffer back with Camera::returnFrame() before the slot is reused. The slots' own
+// storage is then not written; it is kept for cameras that copy.
 
 #include <chrono>
 #include <cstdint>

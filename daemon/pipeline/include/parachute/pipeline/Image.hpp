@@ -20,9 +20,9 @@ struct ImageView16 {
   bool empty() const noexcept { return pixels == nullptr || width <= 0 || height <= 0; }
 };
 
-/// The pixels a camera wrote into a slot.
+/// The pixels a camera wrote into a slot, or lent with it (zero-copy).
 inline ImageView16 viewOf(const camera::FrameSlot& slot) noexcept {
-  return ImageView16{slot.pixels, slot.info.width, slot.info.height, slot.stride_px};
+  return ImageView16{slot.data(), slot.info.width, slot.info.height, slot.dataStridePx()};
 }
 
 }  // namespace parachute::pipeline

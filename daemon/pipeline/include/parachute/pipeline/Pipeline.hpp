@@ -2,14 +2,29 @@
 #pragma once
 // The measurement pipeline of parachuted: camera frames in, one CellResult per cell out.
 //
-//   acquisition thread:  Camera::grab() into a free ring slot -> full queue
-//   analysis thread:     background -> segmentation -> tracking -> per-cell aggregation
-//                        -> ResultPublisher (publishCell / publishTrajectory / publishStatus)
+//   acquisition thread "pc-acquire":  Camera::grab() into a free ring slot -> full queue
+//   analysis thread "pc-analysis":    background -> segmentation -> tracking -> per-cell
+//                                     aggregation -> ResultPublisher (publishCell /
+//                                     publishTrajectory / publishStatus)
+// With PipelineConfig::analysis_threads = 2 the analysis is split over two threads:
+//   pixel thread "pc-pixels":         background update, threshold pass, labelling
+//                                     (Segmenter::prepare) -> hand-off queue
+//   analysis thread "pc-analysis":    edge placement, clean-up, moments (Segmenter::finish)
+//                                     against its own copy of the median image, kept frame by
+//                                     frame -> tracking -> aggregation -> publisher
+// Frames pass each stage in order; the results are those of running the stages one after the
+// other on one thread, bit for bit. The hand-off queue holds up to 8 prepared frames (fewer
+// with a smaller ring); when it is full the pixel thread waits and the ring fills behind it.
 //
 // Drop policy (written down, counted): a live camera (CameraInfo::live) never waits; when no
 // slot is free the frame is grabbed into a scratch slot and counted as dropped. A replay source
 // waits for a free slot (back-pressure) and never drops. Invariant of every status snapshot:
 // frames_in == frames_processed + frames_dropped + frames_corrupt + frames_in_flight.
+//
+// Zero-copy: the ring's slots accept lent frames (camera::FrameSlot). A camera that lends its
+// own buffer is given it back (Camera::returnFrame, from the analysis thread) as soon as the
+// frame has been analysed, or at once on the acquisition thread when the frame is dropped; every
+// lent frame is returned exactly once, also when the run stops or fails.
 //
 // Ownership: the Pipeline borrows the camera, the surface and the publisher; they must outlive
 // it. The camera must be configured before run(); run() calls camera.start() and camera.stop().
@@ -41,7 +56,7 @@ class Pipeline {
   Pipeline(const Pipeline&) = delete;
   Pipeline& operator=(const Pipeline&) = delete;
 
-  /// Runs acquisition and analysis threads until the camera reports end of stream or
+  /// Runs the acquisition and analysis threads (and the pixel thread) until the camera reports end of stream or
   /// requestStop() is called, then drains: frames already in the ring are analysed, open tracks
   /// are closed, every cell measured is published, and a final status is published.
   /// Blocks the caller. Call once. Rethrows (after the drain) a set-up error raised on a
@@ -60,7 +75,8 @@ class Pipeline {
   ChannelGeometry geometry() const;
 
   /// Called once, on the analysis thread, when the geometry has been detected (before the first
-  /// object is segmented). Set before run(). Not on the hot path; may allocate.
+  /// segmented frame is tracked, so before any result is published). Set before run(). Not on
+  /// the hot path; may allocate.
   void onGeometry(std::function<void(const ChannelGeometry&)> callback);
 
   /// Fills the RunMetadata fields the pipeline knows: pixel_size_um, channel_size_um,

@@ -125,6 +125,13 @@ struct PipelineConfig {
   /// above; in [0, 98], 0 = normal scheduling. Refused without CAP_SYS_NICE / RLIMIT_RTPRIO:
   /// the threads then run normally and Pipeline::warnings() says so.
   int realtime_priority = 10;
+  /// Threads that analyse the frames, in [1, 2]. 1 (default): one analysis thread does
+  /// background, segmentation, tracking and measurement. 2: a pixel thread does the background
+  /// update, the threshold pass and the labelling, the analysis thread the rest (edge
+  /// placement, clean-up, tracking, ...); the same results bit for bit. 2 pays only where the
+  /// process gets two free cores: on the shared development VM it was slower and raised the
+  /// 20 kHz latency (docs/performance.md, 2026-12-17).
+  int analysis_threads = 1;
 
   /// Checks every value that does not need the frame. Throws std::invalid_argument
   /// "<table>.<key> = <value>: <what is wrong>".

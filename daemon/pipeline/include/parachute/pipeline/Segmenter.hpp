@@ -64,6 +64,37 @@ struct SegmentationCounters {
   std::int64_t objects_overflow = 0;  ///< components beyond max_objects in a frame (ignored)
 };
 
+class Segmenter;
+
+/// The first half of one frame's segmentation (Segmenter::prepare: the threshold pass over the
+/// band and the labelling), handed to the second half (Segmenter::finish: edge placement,
+/// clean-up, moments, statuses): the frame's components in top-left order with their detected
+/// runs and the threshold used. Preallocated for the largest frame of the segmenter that made it
+/// (Segmenter::makeHandoff); nothing is allocated per frame. Not thread-safe; hand it from one
+/// thread to another through a queue (release/acquire).
+class SegmentHandoff {
+ public:
+  SegmentHandoff() = default;
+  std::size_t componentCount() const noexcept { return component_count_; }
+
+ private:
+  friend class Segmenter;
+  struct Component {
+    int x0, y0, x1, y1;           // bounding box of the detected component (before clean-up)
+    std::uint32_t run_begin;      // its detected runs: runs_[run_begin, run_begin + run_count)
+    std::uint32_t run_count;
+    double raw_area_px;           // pixels of the detected runs
+    bool touches_edge;
+    bool multi_run_rows;          // some row has more than one detected run (hole candidates)
+  };
+  std::vector<Component> components_;
+  std::size_t component_count_ = 0;
+  std::vector<PixelRun> runs_;
+  std::size_t run_count_ = 0;
+  int threshold_ = 0;             // grey levels, as used by the threshold pass
+  bool valid_ = false;            // false: the frame did not fit the segmenter (no objects)
+};
+
 class Segmenter {
  public:
   /// Preallocates for frames up to max_width x max_height. Throws std::invalid_argument on a
@@ -87,6 +118,21 @@ class Segmenter {
   std::span<const DetectedObject> segment(const ImageView16& frame, const ImageView16& background,
                                           double threshold_grey) noexcept;
 
+  /// segment() in two halves, for a pipeline that runs them on two threads: prepare() makes the
+  /// threshold pass over the band and labels the runs into `out`; finish() places the edges
+  /// (reading the same frame and the same background again, around each object only), cleans
+  /// up, measures and counts, and returns what segment() would have returned for that frame,
+  /// bit for bit. finish() must see the frame and background exactly as prepare() saw them, and
+  /// hand-offs are finished in the order they were prepared. Thread safety: prepare() and
+  /// setBand() on one thread and finish() (and runs(), counters()) on another may run at the
+  /// same time; they touch disjoint state. Neither throws nor allocates.
+  void prepare(const ImageView16& frame, const ImageView16& background, double threshold_grey,
+               SegmentHandoff& out) noexcept;
+  std::span<const DetectedObject> finish(const SegmentHandoff& in, const ImageView16& frame,
+                                         const ImageView16& background) noexcept;
+  /// A hand-off sized for this segmenter's largest frame (allocates; at set-up).
+  SegmentHandoff makeHandoff() const;
+
   std::span<const PixelRun> runs() const noexcept { return {final_runs_.data(), final_run_count_}; }
   const SegmentationCounters& counters() const noexcept { return counters_; }
   const SegmentationConfig& config() const noexcept { return config_; }
@@ -95,12 +141,17 @@ class Segmenter {
   struct Component;
   void thresholdRows(const ImageView16& frame, const ImageView16& background, int threshold) noexcept;
   void labelRuns() noexcept;
-  void measureComponents(const ImageView16& frame, const ImageView16& background, int threshold) noexcept;
-  void gatherRuns(const Component& c) noexcept;
-  void refineEdge(Component& c, const ImageView16& frame, const ImageView16& background, int threshold) noexcept;
+  void prepareComponents(const ImageView16& frame, const ImageView16& background, int threshold,
+                         SegmentHandoff& out) noexcept;
+  // Edge placement of one component's runs: returns the runs to use (`runs` itself when they
+  // stay, else refined_runs_) and their count in `count`.
+  const PixelRun* refineEdge(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t& count,
+                             const ImageView16& frame, const ImageView16& background, int threshold) noexcept;
   template <Polarity P>
-  void refineEdgeFor(Component& c, const ImageView16& frame, const ImageView16& background, int threshold) noexcept;
-  bool cleanUp(Component& c, DetectedObject& out) noexcept;
+  const PixelRun* refineEdgeFor(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t& count,
+                                const ImageView16& frame, const ImageView16& background, int threshold) noexcept;
+  bool cleanUp(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t run_count,
+               DetectedObject& out) noexcept;
   void cleanUpOneWord(int bw, int bh, bool need_fill) noexcept;
 
   SegmentationConfig config_;
@@ -136,14 +187,15 @@ class Segmenter {
   std::size_t component_count_ = 0;
   std::vector<DetectedObject> objects_;
   std::size_t object_count_ = 0;
-  std::vector<PixelRun> comp_runs_;        // the runs of the component being measured
-  std::size_t comp_run_count_ = 0;
-  std::vector<PixelRun> refined_runs_;     // scratch of refineEdge (a run may split)
-  std::vector<std::int32_t> median_scratch_;  // sampled differences (edge level)
+  std::vector<PixelRun> refined_runs_;     // finish(): scratch of refineEdge
+  std::vector<std::int32_t> median_scratch_;  // finish(): sampled differences (edge level)
   std::vector<PixelRun> final_runs_;
   std::size_t final_run_count_ = 0;
   // Bit-mask scratch of one component: rows x words (64 px per word).
   std::vector<std::uint64_t> bits_, bits_tmp_, bits_reach_;
+  SegmentHandoff handoff_;                 // segment()'s own, between its two halves
+  // State of prepare() (row_bits_ to components_, the band) and of finish() (counters_,
+  // objects_, refined_runs_, median_scratch_, final_runs_, the bit masks) is disjoint.
 };
 
 }  // namespace parachute::pipeline

@@ -4,8 +4,15 @@
 // rendering. The frames are a block of `count` frames replayed cyclically: frame k of the
 // stream is block frame k mod count (frame ids and time stamps keep counting up).
 //
+// Delivery: by default (lend = true) the camera lends the block frame itself to a slot that
+// accepts lent frames (camera::FrameSlot::accepts_lent), as a driver whose DMA buffers are the
+// frames' memory would: no copy; the reader then reads the frame from the block in main memory
+// (2000 frames = 393 MB at the standard workload, far beyond any cache), and gives it back with
+// returnFrame(). With lend = false, or into a slot that does not accept, grab() copies the frame
+// into the slot (a driver that copies: 196 KB per standard frame).
+//
 // Two modes:
-//   full speed (paced_rate_hz == 0): info().live = false, grab() copies the next frame at once;
+//   full speed (paced_rate_hz == 0): info().live = false, grab() delivers the next frame at once;
 //     the pipeline applies back-pressure and never drops.
 //   paced (paced_rate_hz > 0): info().live = true, frame k is due at start + k / rate; grab()
 //     sleeps (no spinning) until it is due. The camera models a driver queue of
@@ -55,7 +62,7 @@ class MemoryCamera final : public camera::Camera {
   /// the block is empty, total_frames < 1, the rate is negative or above kMaxPacedRateHz, or
   /// driver_buffer_frames < 1.
   MemoryCamera(std::shared_ptr<const FrameBlock> frames, std::int64_t total_frames, double paced_rate_hz,
-               int driver_buffer_frames = 64);
+               int driver_buffer_frames = 64, bool lend = true);
 
   const camera::CameraInfo& info() const noexcept override { return info_; }
   /// Accepts only settings that match the block (ROI = whole frame, mono16); the frame rate is
@@ -65,6 +72,13 @@ class MemoryCamera final : public camera::Camera {
   void start() override;
   void stop() noexcept override;
   camera::FrameStatus grab(camera::FrameSlot& slot, std::chrono::microseconds timeout) noexcept override;
+  /// Thread-safe with grab(); counts the return.
+  void returnFrame(camera::FrameSlot& slot) noexcept override;
+
+  /// Frames lent (zero-copy) and given back so far; equal once the reader is done.
+  std::uint64_t lent() const noexcept { return lent_.load(std::memory_order_relaxed); }
+  std::uint64_t returned() const noexcept { return returned_.load(std::memory_order_relaxed); }
+  bool lends() const noexcept { return lend_; }
 
   /// Paced mode: frames lost because the acquisition thread fetched them more than
   /// driver_buffer_frames periods late.
@@ -78,6 +92,7 @@ class MemoryCamera final : public camera::Camera {
   std::int64_t total_;
   double rate_hz_;
   int buffer_frames_;
+  bool lend_;
   camera::CameraInfo info_{};
   camera::CameraSettings settings_{};
   bool streaming_ = false;
@@ -87,6 +102,8 @@ class MemoryCamera final : public camera::Camera {
   std::atomic<std::uint64_t> overruns_{0};
   std::atomic<std::uint64_t> delivered_{0};
   std::atomic<std::int64_t> max_late_ns_{0};
+  std::atomic<std::uint64_t> lent_{0};
+  std::atomic<std::uint64_t> returned_{0};
 };
 
 }  // namespace parachute::bench

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// One run of the full daemon pipeline over a FrameBlock: MemoryCamera -> Pipeline (acquisition
+// One run of the full daemon pipeline over a FrameBlock: MemoryCamera (lending or copying the
+// frames) -> Pipeline (acquisition
 // and analysis threads) -> SinkHub -> LcmSink (udpm) + Hdf5Sink, measured from outside:
 // wall time, process CPU time (getrusage: every thread), latency of each cell result (result
 // time minus the arrival of the cell's last steady frame, measured in a publisher wrapper),
@@ -22,6 +23,10 @@ struct PipelineRunOptions {
   double paced_rate_hz = 0;          ///< 0: full speed (replay, back-pressure); > 0: live, paced
   int driver_buffer_frames = 64;     ///< paced: the camera's own queue
   int ring_slots = 64;
+  /// false (default): the camera lends each block frame to the ring (zero-copy, as a driver
+  /// whose DMA buffers hold the frames); true: it copies each frame into a ring slot.
+  bool copy_frames = false;
+  int analysis_threads = 1;          ///< PipelineConfig::analysis_threads (1 or 2)
   /// Paced (live) runs: SCHED_FIFO priority of the pipeline threads (PipelineConfig's
   /// realtime_priority, whose default this is); 0 = normal scheduling.
   int realtime_priority = 10;
@@ -44,8 +49,9 @@ struct PipelineRunResult {
   double wall_s = 0;
   double cpu_s = 0;                  ///< all threads of the process during the run
   /// Per thread, from /proc/self/task (clock ticks: 10 ms resolution), sampled while streaming.
-  double cpu_acquire_us_per_frame = 0;   ///< the camera's copy into the ring, waits
-  double cpu_analysis_us_per_frame = 0;  ///< background, segmentation, tracking, measurement
+  double cpu_acquire_us_per_frame = 0;   ///< the camera's grab (a copy into the ring when it copies), waits
+  double cpu_pixels_us_per_frame = 0;    ///< pixel thread: background, threshold, labelling, edge placement
+  double cpu_analysis_us_per_frame = 0;  ///< analysis thread: clean-up, moments, tracking, measurement
   double cpu_sinks_us_per_frame = 0;     ///< LCM and HDF5 sink threads
   std::int64_t cells = 0;            ///< CellResults published
   std::int64_t latency_samples = 0;
@@ -55,6 +61,9 @@ struct PipelineRunResult {
   double rss_max_after_warm_mb = 0;
   std::vector<double> rss_trace_mb; ///< RSS at 20 %, 40 %, ... 100 % of the frames in
   double peak_rss_mb = 0;            ///< getrusage ru_maxrss (whole process so far)
+  bool copy_frames = false;          ///< the camera copied (true) or lent (false) the frames
+  std::uint64_t frames_lent = 0;     ///< zero-copy: frames the camera lent ...
+  std::uint64_t frames_returned = 0; ///< ... and got back (equal after every run)
   std::uint64_t camera_overruns = 0; ///< paced: frames the camera's queue lost
   double camera_max_late_us = 0;
   std::uint64_t sink_losses = 0;     ///< events lost by any sink (queue full)
