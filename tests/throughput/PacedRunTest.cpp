@@ -14,6 +14,7 @@
 #include "parachute/camera/SyntheticCamera.hpp"
 #include "parachute/pipeline/Pipeline.hpp"
 #include "parachute/surface/AnalyticSurface.hpp"
+#include "SmallWorkload.hpp"
 
 namespace {
 
@@ -84,12 +85,7 @@ TEST(PacedRun, SyntheticCameraAt2000FramesPerSecondDropsNoFrameAndCountersAddUp)
 
 TEST(PacedRun, PrerenderedFramesPacedAt5000FramesPerSecondDropNoFrameAndCountersAddUp) {
   const auto surf = surface::makeAnalyticSurface();
-  bench::Workload w;
-  w.width_px = 512;
-  w.height_px = 32;
-  w.cells_in_view = 3;
-  w.block_frames = 600;
-  const auto rendered = bench::renderWorkload(w, surf);
+  const auto rendered = throughput_test::renderSmallWorkload(surf);
   // A camera queue as deep as the test lasts: the camera itself never loses a frame here, so
   // any loss would be the pipeline's.
   bench::MemoryCamera cam(rendered.block, 10000, 5000.0, 10000);
@@ -111,12 +107,7 @@ TEST(PacedRun, PrerenderedFramesPacedAt5000FramesPerSecondDropNoFrameAndCounters
 
 TEST(PacedRun, ACopyingMemoryCameraLendsNothingAndGivesTheSameCellCount) {
   const auto surf = surface::makeAnalyticSurface();
-  bench::Workload w;
-  w.width_px = 512;
-  w.height_px = 32;
-  w.cells_in_view = 3;
-  w.block_frames = 600;
-  const auto rendered = bench::renderWorkload(w, surf);
+  const auto rendered = throughput_test::renderSmallWorkload(surf);
   int cells[2] = {0, 0};
   for (int copy = 0; copy < 2; ++copy) {
     bench::MemoryCamera cam(rendered.block, 3000, 0.0, 64, /*lend*/ copy == 0);

@@ -21,6 +21,7 @@
 #include "parachute/pipeline/Segmenter.hpp"
 #include "parachute/pipeline/Tracker.hpp"
 #include "parachute/surface/AnalyticSurface.hpp"
+#include "SmallWorkload.hpp"
 
 namespace {
 
@@ -65,12 +66,7 @@ class StageHandoff : public ::testing::TestWithParam<int> {};
 
 TEST_P(StageHandoff, GivesTheSingleThreadedTrajectoryPointsBitForBit) {
   const auto surf = surface::makeAnalyticSurface();
-  bench::Workload w;
-  w.width_px = 512;
-  w.height_px = 32;
-  w.cells_in_view = 3;
-  w.block_frames = 600;
-  const auto rendered = bench::renderWorkload(w, surf);
+  const auto rendered = throughput_test::renderSmallWorkload(surf);
   const auto& block = *rendered.block;
   constexpr std::int64_t kFrames = 3000;
 
