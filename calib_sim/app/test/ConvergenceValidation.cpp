@@ -50,7 +50,8 @@ TEST(RbcDuctConvergence, TaChangesByLessThanTwoPercentFrom2562To10242MeshNodes) 
 }
 
 TEST(RbcDuctConvergence, ShippedResolutionIsWithinTwoPercentOf28NodesAcross) {
-  const double shipped = steadyTa(16, 642);
+  const CaseConfig shipped_case = loadCase(fs::path(PARACHUTE_CASES_DIR) / "rbc_duct.toml");
+  const double shipped = steadyTa(shipped_case.resolution, shipped_case.mesh_nodes);
   const double reference = steadyTa(28, 2562);
   EXPECT_NEAR(shipped / reference, 1.0, 0.02);
 }
