@@ -218,11 +218,16 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
     }
   } else {
     const nlohmann::json shape = readJson(o.initial_shape);
-    if (shape.value("resolution", 0) != c.resolution || shape.value("mesh_nodes", 0) != c.mesh_nodes ||
+    const int shape_resolution = shape.value("resolution", 0);
+    if (shape_resolution <= 0 || shape.value("mesh_nodes", 0) != c.mesh_nodes ||
         shape.value("size_confinement", 0.0) != c.confinement) {
       throw CaseError("case '" + c.source + "': initial shape '" + o.initial_shape.string() +
-                      "' is for another resolution, mesh or confinement");
+                      "' is for another mesh or confinement (or records no resolution)");
     }
+    // A shape from another lattice (grid sequencing for convergence runs): the same physical
+    // shape, its lattice coordinates scaled by the ratio of the resolutions about the axis.
+    const double to_lattice = static_cast<double>(c.resolution) / shape_resolution;
+    const double shape_yc = 0.5 * (shape_resolution - 1);  // the duct's axis on that lattice (ny = nz = resolution)
     const auto xr = shape.at("x_rel").get<std::vector<double>>();
     const auto ya = shape.at("y").get<std::vector<double>>();
     const auto za = shape.at("z").get<std::vector<double>>();
@@ -231,9 +236,9 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
                       std::to_string(xr.size()) + " nodes, the mesh " + std::to_string(initial.nodeCount()));
     }
     for (std::size_t i = 0; i < initial.nodeCount(); ++i) {
-      initial.x[i] = x0 + xr[i];
-      initial.y[i] = ya[i];
-      initial.z[i] = za[i];
+      initial.x[i] = x0 + xr[i] * to_lattice;
+      initial.y[i] = yc + (ya[i] - shape_yc) * to_lattice;
+      initial.z[i] = zc + (za[i] - shape_yc) * to_lattice;
     }
     // Undo the earlier run's volume drift (leakage), so it does not accumulate along a sweep
     // column: scale about the centroid to the reference volume.
@@ -245,6 +250,8 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
       initial.z[i] = mc[2] + scale * (initial.z[i] - mc[2]);
     }
     initial_state = (o.initial_shape_label.empty() ? o.initial_shape.string() : o.initial_shape_label) +
+                    (shape_resolution != c.resolution
+                         ? ", from " + std::to_string(shape_resolution) + " nodes across H" : std::string()) +
                     ", scaled by " + fmt("%.5f", scale) + " to the reference volume";
   }
   say(o, "initial state: " + initial_state);

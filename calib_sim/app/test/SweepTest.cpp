@@ -157,6 +157,44 @@ TEST(Sweep, ExtendingRunsUnsteadyCasesAgainFromTheirOwnFinalShapeAndKeepsTheEarl
   fs::remove_all(d);
 }
 
+TEST(RunCase, StartsFromAShapeOfAnotherResolutionAtTheSamePhysicalPlace) {
+  const fs::path a = freshDir("seq_coarse");
+  const fs::path b = freshDir("seq_fine");
+  RunOptions o;
+  o.threads = 1;
+  o.snapshots = false;
+  runCase(makeSetup(loadCase(kData / "tiny_rbc_duct.toml")), a, o);  // 10 nodes across H
+  o.initial_shape = a / "final_shape.json";
+  // One sample interval on a lattice 1.6x finer: the shape has had no time to change.
+  const auto s = runCase(makeSetup(loadCase(kData / "tiny_rbc_duct.toml", {"resolution=16", "run.max_steps=1"})), b, o);
+  EXPECT_NE(s.at("initial_state").get<std::string>().find("from 10 nodes across H"), std::string::npos);
+  const auto coarse = readJson(a / "final_shape.json");
+  const auto fine = readJson(b / "final_shape.json");
+  const double h_um = 7.0;
+  const auto um = [&](const nlohmann::json& j, const char* key, std::size_t i, bool about_axis) {
+    const int r = j.at("resolution").get<int>();
+    const double v = j.at(key)[i].get<double>() - (about_axis ? 0.5 * (r - 1) : 0.0);
+    return v * h_um / r;
+  };
+  double worst_um = 0.0;
+  for (std::size_t i = 0; i < coarse.at("x_rel").size(); ++i) {
+    worst_um = std::max(worst_um, std::abs(um(coarse, "x_rel", i, false) - um(fine, "x_rel", i, false)));
+    worst_um = std::max(worst_um, std::abs(um(coarse, "y", i, true) - um(fine, "y", i, true)));
+    worst_um = std::max(worst_um, std::abs(um(coarse, "z", i, true) - um(fine, "z", i, true)));
+  }
+  // The cell is 4.2 um across; a start at the wrong scale or off the axis would be off by ~1 um.
+  EXPECT_LT(worst_um, 0.05);
+  // Another mesh is refused, naming the file.
+  try {
+    runCase(makeSetup(loadCase(kData / "tiny_rbc_duct.toml", {"mesh_nodes=162"})), b, o);
+    FAIL() << "a shape of another mesh was accepted";
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("final_shape.json"), std::string::npos) << e.what();
+  }
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
 TEST(Sweep, RefusesAFolderHoldingAnotherSweep) {
   const fs::path d = freshDir("other");
   SweepOptions o;

@@ -59,6 +59,7 @@ struct CoupledSolver::Impl {
   membrane::MembraneModel model;
   membrane::TriangleMesh mesh;  // current positions
   ImmersedBoundary ib;
+  KernelStencils stencils;  // kernel weights at X(t), shared by spreading and interpolation
   std::optional<InsideIndicator> indicator;
   std::vector<double> fx, fy, fz, ux, uy, uz;
   std::vector<double> ratio;
@@ -89,6 +90,7 @@ struct CoupledSolver::Impl {
                                     std::to_string(lattice.ny) + " x " + std::to_string(lattice.nz));
     }
     for (auto* v : {&fx, &fy, &fz, &ux, &uy, &uz}) v->assign(n, 0.0);
+    stencils.nodes.resize(n);
     const auto vm = volumeMoments(mesh);
     volume0 = vm.volume;
     centroid = vm.centroid;
@@ -132,9 +134,10 @@ struct CoupledSolver::Impl {
     model.computeForces(x, y, z, fx.data(), fy.data(), fz.data());
     if (cfg.wall_repulsion_range > 0.0 && cfg.wall_repulsion_force > 0.0) addWallRepulsion();
     fluid.clearForce();
-    ib.spreadForces(fluid, n, x, y, z, fx.data(), fy.data(), fz.data());
+    ib.computeStencils(fluid, n, x, y, z, stencils);  // sized in the constructor: no allocation
+    ib.spreadForces(fluid, stencils, fx.data(), fy.data(), fz.data());
     fluid.step();
-    ib.interpolateVelocity(fluid, n, x, y, z, ux.data(), uy.data(), uz.data());
+    ib.interpolateVelocity(fluid, stencils, ux.data(), uy.data(), uz.data());
     if (cfg.node_mobility > 0.0) {
       const double m = cfg.node_mobility;
       for (std::size_t k = 0; k < n; ++k) {
@@ -149,7 +152,7 @@ struct CoupledSolver::Impl {
       z[k] += uz[k];
     }
     ++steps;
-    const auto c = volumeMoments(mesh).centroid;
+    const auto c = volumeAndCentroid(mesh).centroid;
     for (int i = 0; i < 3; ++i) {
       velocity[i] = c[i] - centroid[i];
       centroid[i] = c[i];
@@ -183,7 +186,7 @@ std::span<const double> CoupledSolver::nodeVelocityZ() const noexcept { return i
 
 std::array<double, 3> CoupledSolver::centroid() const noexcept { return impl_->centroid; }
 std::array<double, 3> CoupledSolver::centroidVelocity() const noexcept { return impl_->velocity; }
-double CoupledSolver::volume() const noexcept { return volumeMoments(impl_->mesh).volume; }
+double CoupledSolver::volume() const noexcept { return volumeAndCentroid(impl_->mesh).volume; }
 
 double CoupledSolver::restoreVolume(double target_volume) noexcept {
   Impl& m = *impl_;
@@ -206,7 +209,7 @@ double CoupledSolver::restoreVolume(double target_volume) noexcept {
       m.nz[t[k]] += cz;
     }
   }
-  const double v = volumeMoments(m.mesh).volume;
+  const double v = volumeAndCentroid(m.mesh).volume;
   if (!(area > 0.0) || !std::isfinite(v) || !std::isfinite(target_volume)) return 0.0;
   const double d = (target_volume - v) / area;
   for (std::size_t k = 0; k < n; ++k) {
@@ -216,7 +219,7 @@ double CoupledSolver::restoreVolume(double target_volume) noexcept {
     y[k] += d * m.ny[k] / len;
     z[k] += d * m.nz[k] / len;
   }
-  m.centroid = volumeMoments(m.mesh).centroid;
+  m.centroid = volumeAndCentroid(m.mesh).centroid;
   return d;
 }
 double CoupledSolver::initialVolume() const noexcept { return impl_->volume0; }

@@ -6,7 +6,10 @@
 
 namespace parachute::coupling {
 
-VolumeMoments volumeMoments(const membrane::TriangleMesh& mesh) noexcept {
+namespace {
+
+template <bool Covariance>
+VolumeMoments moments(const membrane::TriangleMesh& mesh) noexcept {
   VolumeMoments m;
   if (mesh.nodeCount() == 0) return m;
   // Tetrahedra from a reference point o on the mesh (keeps unwrapped coordinates accurate).
@@ -25,22 +28,30 @@ VolumeMoments volumeMoments(const membrane::TriangleMesh& mesh) noexcept {
       sum[i] = p[0][i] + p[1][i] + p[2][i];  // the fourth vertex is the origin
       s[i] += vt * sum[i] / 4.0;
     }
-    // int_T x_i x_j dV = V/20 (sum_k p_ki p_kj + sum_k p_ki sum_k p_kj).
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) {
-        double pp = 0.0;
-        for (int k = 0; k < 3; ++k) pp += p[k][i] * p[k][j];
-        ss[3 * i + j] += vt / 20.0 * (pp + sum[i] * sum[j]);
-      }
+    if constexpr (Covariance) {
+      // int_T x_i x_j dV = V/20 (sum_k p_ki p_kj + sum_k p_ki sum_k p_kj).
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          double pp = 0.0;
+          for (int k = 0; k < 3; ++k) pp += p[k][i] * p[k][j];
+          ss[3 * i + j] += vt / 20.0 * (pp + sum[i] * sum[j]);
+        }
+    }
   }
   m.volume = v;
   if (v == 0.0) return m;
   const double c[3] = {s[0] / v, s[1] / v, s[2] / v};
   m.centroid = {c[0] + ox, c[1] + oy, c[2] + oz};
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) m.covariance[3 * i + j] = ss[3 * i + j] / v - c[i] * c[j];
+  if constexpr (Covariance)
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) m.covariance[3 * i + j] = ss[3 * i + j] / v - c[i] * c[j];
   return m;
 }
+
+}  // namespace
+
+VolumeMoments volumeMoments(const membrane::TriangleMesh& mesh) noexcept { return moments<true>(mesh); }
+VolumeMoments volumeAndCentroid(const membrane::TriangleMesh& mesh) noexcept { return moments<false>(mesh); }
 
 std::array<double, 3> equivalentEllipsoidAxes(const VolumeMoments& m) noexcept {
   // Eigenvalues of the symmetric 3x3 covariance (trigonometric method).

@@ -39,8 +39,9 @@ struct RunOptions {
   std::function<void(const std::string&)> log;       ///< progress lines (may be empty)
   bool snapshots = true;                             ///< write mesh-*.vtk
   /// rbc_duct: start the membrane from this shape (a final_shape.json of an earlier run with the
-  /// same resolution, confinement and mesh) instead of the resting disc; the fluid still starts
-  /// at rest. Empty: resting disc. Recorded in summary.json as initial_state.
+  /// same confinement and mesh; from another resolution its lattice coordinates are rescaled, for
+  /// grid sequencing) instead of the resting disc; the fluid still starts at rest. Empty: resting
+  /// disc. Recorded in summary.json as initial_state. CaseError for another mesh or confinement.
   std::filesystem::path initial_shape;
   std::string initial_shape_label;                   ///< e.g. "steady shape of case-0003"
 };

@@ -14,15 +14,38 @@
 // rest). Away from walls (>= 2 spacings with the 4-point kernel) nothing changes and total
 // force and torque are conserved exactly.
 //
-// Not thread-safe per object; no allocation after construction. Loops over nodes are serial
-// (membrane work is small next to the fluid step).
+// Both transfers at one set of positions (a coupled step spreads at X(t) and interpolates at the
+// same X(t)) can share one evaluation of the kernel: computeStencils() stores every node's
+// weights and flat lattice offsets in a KernelStencils, and the overloads taking it reuse them.
+// The results are bit-identical to the overloads taking positions.
+//
+// Not thread-safe per object; no allocation after construction (computeStencils() allocates
+// only when a KernelStencils grows). Loops over nodes are serial.
 
 #include <parachute/coupling/DeltaKernel.hpp>
 #include <parachute/lbm/FluidSolver.hpp>
 
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 namespace parachute::coupling {
+
+/// The kernel support of one node: per direction up to 4 weights and the flat offsets of the
+/// lattice indices they belong to (index(x, y, z) = ox[a] + oy[b] + oz[c]). The image sign of a
+/// point beyond a wall (-1) is folded into wy / wz; side_z is -1 / +1 for a point beyond the
+/// lower / upper z wall (0 inside), for the moving-wall term of interpolation.
+struct NodeStencil {
+  double wx[4], wy[4], wz[4];
+  std::int32_t ox[4], oy[4], oz[4];
+  std::int8_t side_z[4];
+};
+
+/// Stencils of n nodes at one set of positions, for one fluid lattice (see
+/// ImmersedBoundary::computeStencils). Owned by the caller; valid until the positions move.
+struct KernelStencils {
+  std::vector<NodeStencil> nodes;  ///< size() = node count of the last computeStencils()
+};
 
 class ImmersedBoundary {
  public:
@@ -40,6 +63,17 @@ class ImmersedBoundary {
   void interpolateVelocity(const lbm::FluidSolver& fluid, std::size_t n, const double* x,
                            const double* y, const double* z, double* ux, double* uy,
                            double* uz) const noexcept;
+
+  /// Kernel weights and lattice offsets of n nodes at (x, y, z) on `fluid`'s lattice, written to
+  /// `out` (resized to n: allocates only when n exceeds its capacity). Never throws otherwise.
+  void computeStencils(const lbm::FluidSolver& fluid, std::size_t n, const double* x,
+                       const double* y, const double* z, KernelStencils& out) const;
+  /// spreadForces() at the positions `stencils` was computed for (same fluid lattice).
+  void spreadForces(lbm::FluidSolver& fluid, const KernelStencils& stencils, const double* fx,
+                    const double* fy, const double* fz) const noexcept;
+  /// interpolateVelocity() at the positions `stencils` was computed for (same fluid lattice).
+  void interpolateVelocity(const lbm::FluidSolver& fluid, const KernelStencils& stencils,
+                           double* ux, double* uy, double* uz) const noexcept;
 
  private:
   DeltaKernel kernel_;

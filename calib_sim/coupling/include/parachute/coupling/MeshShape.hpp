@@ -18,6 +18,9 @@ struct VolumeMoments {
 };
 
 VolumeMoments volumeMoments(const membrane::TriangleMesh& mesh) noexcept;
+/// Volume and centroid of volumeMoments() without the covariance (covariance left zero); the
+/// same sums in the same order, so both fields are bit-identical to volumeMoments()'s.
+VolumeMoments volumeAndCentroid(const membrane::TriangleMesh& mesh) noexcept;
 
 /// Semi-axes of the ellipsoid with the same volume second moments (a_k = sqrt(5 lambda_k)),
 /// in descending order.
