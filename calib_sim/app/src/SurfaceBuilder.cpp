@@ -86,6 +86,20 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incompl
     }
     node.confinement = s.at("confinement").get<double>();
     node.taylor_deformation = s.at("taylor_deformation").get<double>();
+    if (s.contains("taylor_deformation_xz") && s.contains("confinement_xz")) {
+      // The camera sees the cell from z, but the cell may have entered turned a quarter turn
+      // about the axis: its two-mirror-plane shape then shows the (x, z) view. Both are equally
+      // likely, so the node holds the mean; the half-difference is the orientation's share of
+      // the uncertainty (simulator.md, "The surface").
+      const double ta_xz = s["taylor_deformation_xz"].get<double>();
+      const double eps_xz = s["confinement_xz"].get<double>();
+      record["taylor_deformation_xy"] = node.taylor_deformation;
+      record["taylor_deformation_xz"] = ta_xz;
+      record["confinement_xy"] = node.confinement;
+      record["confinement_xz"] = eps_xz;
+      node.taylor_deformation = 0.5 * (node.taylor_deformation + ta_xz);
+      node.confinement = 0.5 * (node.confinement + eps_xz);
+    }
     node.velocity_ratio = s.at("velocity_ratio").get<double>();
     node.cell_capillary_number = s.at("cell_capillary_number").get<double>();
     node.steady_residual = s.value("residual", nan);

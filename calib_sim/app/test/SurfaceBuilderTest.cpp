@@ -80,6 +80,24 @@ TEST(SurfaceBuilder, BuildsTheSurfaceFromAFinishedSweep) {
   EXPECT_NEAR(back.node(2, 4).taylor_deformation, f.ta(1.6, 1.2), 1e-12);
 }
 
+TEST(SurfaceBuilder, AveragesTheTwoViewsWhereTheSummaryHasBoth) {
+  FakeSweep f("surface_views");
+  auto s = readJson(f.dir / "case-0007" / "summary.json");  // size 1.05, Ca 0.6
+  s["taylor_deformation_xz"] = f.ta(0.6, 1.05) + 0.04;
+  s["confinement_xz"] = 1.05 * 0.95 - 0.02;
+  writeJsonAtomically(f.dir / "case-0007" / "summary.json", s);
+  const auto surf = buildSurface(f.dir, false);
+  const auto& n = surf.node(1, 2);
+  EXPECT_NEAR(n.taylor_deformation, f.ta(0.6, 1.05) + 0.02, 1e-12);
+  EXPECT_NEAR(n.confinement, 1.05 * 0.95 - 0.01, 1e-12);
+  // Each view is kept in the provenance; a node with one view is left as it was.
+  const auto nodes = nlohmann::json::parse(surf.provenance().parameters_json)["nodes"];
+  const auto& rec = nodes[7];
+  EXPECT_NEAR(rec["taylor_deformation_xy"].get<double>(), f.ta(0.6, 1.05), 1e-12);
+  EXPECT_NEAR(rec["taylor_deformation_xz"].get<double>(), f.ta(0.6, 1.05) + 0.04, 1e-12);
+  EXPECT_NEAR(surf.node(1, 1).taylor_deformation, f.ta(f.ca[1], 1.05), 1e-12);
+}
+
 TEST(SurfaceBuilder, RefusesAnIncompleteSweepNamingTheMissingCase) {
   FakeSweep f("surface_missing");
   fs::remove(f.dir / "case-0007" / "summary.json");
