@@ -126,6 +126,62 @@ bool extendable(const fs::path& dir, const SweepCase& c) {
 
 }  // namespace
 
+namespace {
+
+// The refinement pass of SweepOptions::refine_resolutions (declared before runSweep uses it).
+template <class Say>
+void refineSteadyCases(const SweepPlan& plan, const fs::path& dir, const SweepOptions& o, Say& say, SweepOutcome& out) {
+  for (const int resolution : o.refine_resolutions) {
+    for (const auto& c : plan.cases) {
+      if (c.size_index % o.ranks != o.rank) continue;
+      const fs::path case_dir = dir / c.folder;
+      if (!fs::exists(case_dir / "summary.json") || !fs::exists(case_dir / "final_shape.json")) continue;
+      if (!readJson(case_dir / "summary.json").value("steady", false)) continue;
+      const CaseConfig base = plan.caseConfig(c);
+      if (resolution <= base.resolution) {
+        throw CaseError("sweep '" + plan.source + "': --refine " + std::to_string(resolution) +
+                        " is not finer than the cases' resolution " + std::to_string(base.resolution));
+      }
+      const fs::path refine_dir = case_dir / ("refine-" + std::to_string(resolution));
+      if (fs::exists(refine_dir / "summary.json")) continue;
+      std::vector<std::string> overrides = plan.overrides;
+      overrides.push_back("capillary_number=" + number(c.capillary_number));
+      overrides.push_back("confinement=" + number(c.confinement));
+      overrides.push_back("name=\"" + plan.name + "/" + c.folder + "/refine-" + std::to_string(resolution) + "\"");
+      overrides.push_back("resolution=" + std::to_string(resolution));
+      fs::create_directories(refine_dir);
+      std::ofstream log(refine_dir / "run.log", std::ios::trunc);
+      RunOptions ro;
+      ro.threads = o.threads;
+      ro.snapshots = o.snapshots;
+      ro.log = [&log](const std::string& line) { log << line << std::endl; };
+      ro.initial_shape = case_dir / "final_shape.json";
+      ro.initial_shape_label = "steady shape of " + c.folder;
+      const auto t0 = std::chrono::steady_clock::now();
+      std::string result;
+      try {
+        const nlohmann::json s = runCase(makeSetup(loadCase(plan.base_case, overrides)), refine_dir, ro);
+        char buf[200];
+        std::snprintf(buf, sizeof buf, "%s Ta %.4f U_cell/U %.4f", s.value("status", "?").c_str(),
+                      s.value("taylor_deformation", 0.0), s.value("velocity_ratio", 0.0));
+        result = buf;
+      } catch (const SimulationError& e) {
+        log << "diverged: " << e.what() << std::endl;
+        writeJsonAtomically(refine_dir / "summary.json",
+                            {{"status", "diverged"}, {"steady", false}, {"error", e.what()}, {"steps", e.step()}});
+        result = std::string("DIVERGED: ") + e.what();
+      }
+      ++out.refined;
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      char line[400];
+      std::snprintf(line, sizeof line, "%s/refine-%d %s in %.0f s", c.folder.c_str(), resolution, result.c_str(), wall);
+      say(line);
+    }
+  }
+}
+
+}  // namespace
+
 CaseConfig SweepPlan::caseConfig(const SweepCase& c) const {
   std::vector<std::string> o = overrides;
   o.push_back("capillary_number=" + number(c.capillary_number));
@@ -371,6 +427,7 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
                   duration(remaining).c_str(), clockIn(remaining).c_str());
     say(line);
   }
+  refineSteadyCases(plan, dir, o, say, out);
   return out;
 }
 

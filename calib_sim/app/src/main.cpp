@@ -92,6 +92,12 @@ int main(int argc, char** argv) {
   bool extend_unsteady = false;
   sweep->add_flag("--extend-unsteady", extend_unsteady,
                   "run the cases that ended unsteady again from their own final shape (another run's transits)");
+  std::vector<int> refine;
+  sweep->add_option("--refine", refine,
+                    "then run every steady case again at these finer resolutions (nodes across H, e.g. 28,32) "
+                    "from its own shape, into case-XXXX/refine-N/")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
 
   std::string surface_dir, surface_out;
   bool allow_incomplete = false;
@@ -183,10 +189,11 @@ int main(int argc, char** argv) {
           o.snapshots = !no_snapshots;
           o.continuation = !no_continuation;
           o.extend_unsteady = extend_unsteady;
+          o.refine_resolutions = refine;
           o.log = printLine;
           const SweepOutcome r = runSweep(plan, sweep_out, o);
           printLine("[sweep " + std::to_string(rank) + "/" + std::to_string(ranks) + "] done: ran " +
-                    std::to_string(r.ran) + " (" + std::to_string(r.diverged) + " diverged, " + std::to_string(r.extended) + " extended), skipped " +
+                    std::to_string(r.ran) + " (" + std::to_string(r.diverged) + " diverged, " + std::to_string(r.extended) + " extended, " + std::to_string(r.refined) + " refinement runs), skipped " +
                     std::to_string(r.skipped) + " of " + std::to_string(r.total));
         }
       } catch (const std::exception& e) {

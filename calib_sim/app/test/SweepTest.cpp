@@ -195,6 +195,34 @@ TEST(RunCase, StartsFromAShapeOfAnotherResolutionAtTheSamePhysicalPlace) {
   fs::remove_all(b);
 }
 
+TEST(Sweep, RefinesSteadyCasesAtFinerResolutionsFromTheirOwnShapeAndResumes) {
+  const fs::path d = freshDir("refine");
+  const SweepPlan p = loadSweep(kData / "tiny_sweep.toml");  // 10 nodes across, 200 steps: unsteady
+  SweepOptions o;
+  o.snapshots = false;
+  ASSERT_EQ(runSweep(p, d, o).ran, 2);
+  // Only steady cases are refined: mark case-0000 steady, as a finished sweep's would be.
+  auto s = readJson(d / "case-0000" / "summary.json");
+  s["steady"] = true;
+  s["status"] = "steady";
+  writeJsonAtomically(d / "case-0000" / "summary.json", s);
+  o.refine_resolutions = {12};
+  const SweepOutcome r = runSweep(p, d, o);
+  EXPECT_EQ(r.ran, 0);
+  EXPECT_EQ(r.refined, 1);
+  const auto fine = readJson(d / "case-0000" / "refine-12" / "summary.json");
+  EXPECT_EQ(fine.at("parameters").at("resolution").get<int>(), 12);
+  EXPECT_NEAR(fine.at("capillary_number").get<double>(), s.at("capillary_number").get<double>(), 1e-12);
+  EXPECT_NE(fine.at("initial_state").get<std::string>().find("steady shape of case-0000"), std::string::npos);
+  EXPECT_NE(fine.at("initial_state").get<std::string>().find("from 10 nodes across H"), std::string::npos);
+  EXPECT_FALSE(fs::exists(d / "case-0001" / "refine-12"));
+  // Finished refinements are skipped; a resolution that is not finer is refused.
+  EXPECT_EQ(runSweep(p, d, o).refined, 0);
+  o.refine_resolutions = {10};
+  EXPECT_THROW(runSweep(p, d, o), CaseError);
+  fs::remove_all(d);
+}
+
 TEST(Sweep, RefusesAFolderHoldingAnotherSweep) {
   const fs::path d = freshDir("other");
   SweepOptions o;

@@ -85,6 +85,12 @@ struct SweepOptions {
   /// earlier runs are kept as summary-<k>.json / run-<k>.log and listed in the new summary's
   /// `earlier_runs` (with the transits travelled so far in `transits_total`).
   bool extend_unsteady = false;
+  /// Grid sequencing for the discretisation error: after this rank's cases, every steady case
+  /// of its columns is run again at each of these resolutions (lattice nodes across H, each
+  /// larger than the case's), from its own final shape, into case-XXXX/refine-<N>/ (the same
+  /// files as a case; finished ones are skipped, so it resumes). Empty: none. The surface does
+  /// not use them yet; simulator.md reports how Ta converges.
+  std::vector<int> refine_resolutions;
 };
 
 struct SweepOutcome {
@@ -93,6 +99,7 @@ struct SweepOutcome {
   int ran = 0;         ///< run by this rank
   int diverged = 0;    ///< of those, by this rank
   int extended = 0;    ///< of those, unsteady cases run again from their own final shape
+  int refined = 0;     ///< refinement runs (refine_resolutions) made by this rank
 };
 
 /// Writes DIR/sweep.json (rank 0), then runs this rank's share of the pending cases.
