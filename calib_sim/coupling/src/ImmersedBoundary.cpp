@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <parachute/coupling/ImmersedBoundary.hpp>
 
+#include <type_traits>
+
 namespace parachute::coupling {
 
 namespace {
@@ -53,20 +55,42 @@ LatticeShape shapeOf(const lbm::FluidSolver& f) noexcept {
   return s;
 }
 
-// Weights, image signs and offsets of one node (NodeStencil's comment).
-inline void makeStencil(DeltaKernel kernel, const LatticeShape& l, double x, double y, double z,
-                        NodeStencil& s) noexcept {
-  const int p = supportPoints(kernel);
+// Two doubles, unaligned, for the contiguous x rows of the 4-point kernel: element-wise SSE2
+// arithmetic, the same operations as the scalar loop, so the same bits.
+#if defined(__GNUC__)
+#define PARACHUTE_IB_VECTOR 1
+typedef double Pair __attribute__((vector_size(16), aligned(8), may_alias));
+inline Pair loadPair(const double* p) noexcept { return *reinterpret_cast<const Pair*>(p); }
+inline void storePair(double* p, Pair v) noexcept { *reinterpret_cast<Pair*>(p) = v; }
+#endif
+
+// i mod n in [0, n).
+inline int wrap(int i, int n) noexcept {
+  i %= n;
+  return i < 0 ? i + n : i;
+}
+
+// Weights, image signs and offsets of one node (NodeStencil's comment), for the P-point kernel.
+template <int P>
+inline void makeStencil(const LatticeShape& l, double x, double y, double z, NodeStencil& s) noexcept {
+  constexpr DeltaKernel kernel = static_cast<DeltaKernel>(P);
   const int x0 = deltaStencil(kernel, x, s.wx);
   const int y0 = deltaStencil(kernel, y, s.wy);
   const int z0 = deltaStencil(kernel, z, s.wz);
-  for (int a = 0; a < p; ++a) s.ox[a] = l.base + kernelPoint(x0 + a, l.nx, false).index * l.stride_x;
-  for (int b = 0; b < p; ++b) {
+  // x is periodic: one division for the first point, the others follow it.
+  const int xw = wrap(x0, l.nx);
+  for (int a = 0; a < P; ++a) {
+    int i = xw + a;
+    while (i >= l.nx) i -= l.nx;
+    s.ox[a] = l.base + i * l.stride_x;
+  }
+  s.x_contiguous = xw + P - 1 < l.nx && l.stride_x == 1;
+  for (int b = 0; b < P; ++b) {
     const KernelPoint py = kernelPoint(y0 + b, l.ny, l.wall_y);
     s.oy[b] = py.index * l.stride_y;
     if (py.sign < 0) s.wy[b] = -s.wy[b];  // exact: the products below keep their bits
   }
-  for (int c = 0; c < p; ++c) {
+  for (int c = 0; c < P; ++c) {
     const KernelPoint pz = kernelPoint(z0 + c, l.nz, l.wall_z);
     s.oz[c] = pz.index * l.stride_z;
     s.side_z[c] = std::int8_t(pz.side);
@@ -75,41 +99,110 @@ inline void makeStencil(DeltaKernel kernel, const LatticeShape& l, double x, dou
 }
 
 // The adjoint of interpolateNode: an image point's share goes, with its sign, to the fluid node
-// it mirrors (the rest of the force acts on the wall).
-inline void spreadNode(const NodeStencil& s, int p, double fx, double fy, double fz, double* gx,
-                       double* gy, double* gz) noexcept {
-  for (int c = 0; c < p; ++c)
-    for (int b = 0; b < p; ++b) {
+// it mirrors (the rest of the force acts on the wall). Every lattice entry gets its terms in the
+// order (c, b, a) of the straightforward triple loop, so the sums are the same bit for bit.
+template <int P>
+inline void spreadNode(const NodeStencil& s, double fx, double fy, double fz, double* __restrict gx,
+                       double* __restrict gy, double* __restrict gz) noexcept {
+  double wx[P];
+  std::int32_t ox[P];
+  for (int a = 0; a < P; ++a) {
+    wx[a] = s.wx[a];
+    ox[a] = s.ox[a];
+  }
+  for (int c = 0; c < P; ++c)
+    for (int b = 0; b < P; ++b) {
       const double wyz = s.wy[b] * s.wz[c];  // with the image signs of both points
       const std::int32_t o = s.oy[b] + s.oz[c];
-      for (int a = 0; a < p; ++a) {
-        const std::int32_t m = o + s.ox[a];
-        const double w = s.wx[a] * wyz;
-        gx[m] += w * fx;
-        gy[m] += w * fy;
-        gz[m] += w * fz;
+#if defined(PARACHUTE_IB_VECTOR)
+      if constexpr (P == 4) {
+        if (s.x_contiguous) {
+          double* rx = gx + o + ox[0];
+          double* ry = gy + o + ox[0];
+          double* rz = gz + o + ox[0];
+          const Pair w01 = Pair{wx[0], wx[1]} * wyz, w23 = Pair{wx[2], wx[3]} * wyz;
+          storePair(rx, loadPair(rx) + w01 * fx);
+          storePair(rx + 2, loadPair(rx + 2) + w23 * fx);
+          storePair(ry, loadPair(ry) + w01 * fy);
+          storePair(ry + 2, loadPair(ry + 2) + w23 * fy);
+          storePair(rz, loadPair(rz) + w01 * fz);
+          storePair(rz + 2, loadPair(rz + 2) + w23 * fz);
+          continue;
+        }
+      }
+#endif
+      if (s.x_contiguous) {
+        double* __restrict rx = gx + o + ox[0];
+        double* __restrict ry = gy + o + ox[0];
+        double* __restrict rz = gz + o + ox[0];
+        for (int a = 0; a < P; ++a) {
+          const double w = wx[a] * wyz;
+          rx[a] += w * fx;
+          ry[a] += w * fy;
+          rz[a] += w * fz;
+        }
+      } else {
+        for (int a = 0; a < P; ++a) {
+          const std::int32_t m = o + ox[a];
+          const double w = wx[a] * wyz;
+          gx[m] += w * fx;
+          gy[m] += w * fy;
+          gz[m] += w * fz;
+        }
       }
     }
 }
 
-inline void interpolateNode(const NodeStencil& s, int p, const LatticeShape& l, const double* vx,
-                            const double* vy, const double* vz, double& ux, double& uy,
-                            double& uz) noexcept {
+template <int P>
+inline void interpolateNode(const NodeStencil& s, const LatticeShape& l, const double* __restrict vx,
+                            const double* __restrict vy, const double* __restrict vz, double& ux,
+                            double& uy, double& uz) noexcept {
+  double wx[P];
+  std::int32_t ox[P];
+  for (int a = 0; a < P; ++a) {
+    wx[a] = s.wx[a];
+    ox[a] = s.ox[a];
+  }
   double sx = 0.0, sy = 0.0, sz = 0.0;
-  for (int c = 0; c < p; ++c)
-    for (int b = 0; b < p; ++b) {
+  for (int c = 0; c < P; ++c)
+    for (int b = 0; b < P; ++b) {
       const double wyz = s.wy[b] * s.wz[c];  // signed
       if (l.shear && s.side_z[c] != 0) {
         // Image of a moving wall: u_image = 2 u_wall - u_mirror (only x moves). Shear planes
         // have no y wall, so the unsigned weight of this image point is -wyz.
         double wsum = 0.0;
-        for (int a = 0; a < p; ++a) wsum += s.wx[a];
+        for (int a = 0; a < P; ++a) wsum += wx[a];
         sx += 2.0 * wsum * (-wyz) * (s.side_z[c] < 0 ? -l.wall_velocity : l.wall_velocity);
       }
       const std::int32_t o = s.oy[b] + s.oz[c];
-      for (int a = 0; a < p; ++a) {
-        const std::int32_t m = o + s.ox[a];
-        const double w = s.wx[a] * wyz;
+#if defined(PARACHUTE_IB_VECTOR)
+      if constexpr (P == 4) {
+        if (s.x_contiguous) {
+          // Products in pairs, sums in the scalar order a = 0, 1, 2, 3.
+          const std::int32_t m = o + ox[0];
+          const Pair w01 = Pair{wx[0], wx[1]} * wyz, w23 = Pair{wx[2], wx[3]} * wyz;
+          const Pair x01 = w01 * loadPair(vx + m), x23 = w23 * loadPair(vx + m + 2);
+          const Pair y01 = w01 * loadPair(vy + m), y23 = w23 * loadPair(vy + m + 2);
+          const Pair z01 = w01 * loadPair(vz + m), z23 = w23 * loadPair(vz + m + 2);
+          sx += x01[0];
+          sy += y01[0];
+          sz += z01[0];
+          sx += x01[1];
+          sy += y01[1];
+          sz += z01[1];
+          sx += x23[0];
+          sy += y23[0];
+          sz += z23[0];
+          sx += x23[1];
+          sy += y23[1];
+          sz += z23[1];
+          continue;
+        }
+      }
+#endif
+      for (int a = 0; a < P; ++a) {
+        const std::int32_t m = o + ox[a];
+        const double w = wx[a] * wyz;
         sx += w * vx[m];
         sy += w * vy[m];
         sz += w * vz[m];
@@ -120,36 +213,50 @@ inline void interpolateNode(const NodeStencil& s, int p, const LatticeShape& l, 
   uz = sz;
 }
 
+// Calls f(std::integral_constant<int, P>) for the kernel's number of points.
+template <class F>
+inline void withPoints(DeltaKernel kernel, F&& f) {
+  switch (kernel) {
+    case DeltaKernel::two_point: f(std::integral_constant<int, 2>{}); break;
+    case DeltaKernel::three_point: f(std::integral_constant<int, 3>{}); break;
+    case DeltaKernel::four_point: f(std::integral_constant<int, 4>{}); break;
+  }
+}
+
 }  // namespace
 
 void ImmersedBoundary::spreadForces(lbm::FluidSolver& fluid, std::size_t n, const double* x,
                                     const double* y, const double* z, const double* fx,
                                     const double* fy, const double* fz) const noexcept {
   const LatticeShape l = shapeOf(fluid);
-  const int p = supportPoints(kernel_);
   double* gx = fluid.forceX();
   double* gy = fluid.forceY();
   double* gz = fluid.forceZ();
-  for (std::size_t k = 0; k < n; ++k) {
-    NodeStencil s;
-    makeStencil(kernel_, l, x[k], y[k], z[k], s);
-    spreadNode(s, p, fx[k], fy[k], fz[k], gx, gy, gz);
-  }
+  withPoints(kernel_, [&](auto points) {
+    constexpr int P = decltype(points)::value;
+    for (std::size_t k = 0; k < n; ++k) {
+      NodeStencil s;
+      makeStencil<P>(l, x[k], y[k], z[k], s);
+      spreadNode<P>(s, fx[k], fy[k], fz[k], gx, gy, gz);
+    }
+  });
 }
 
 void ImmersedBoundary::interpolateVelocity(const lbm::FluidSolver& fluid, std::size_t n,
                                            const double* x, const double* y, const double* z,
                                            double* ux, double* uy, double* uz) const noexcept {
   const LatticeShape l = shapeOf(fluid);
-  const int p = supportPoints(kernel_);
   const double* vx = fluid.velocityXField();
   const double* vy = fluid.velocityYField();
   const double* vz = fluid.velocityZField();
-  for (std::size_t k = 0; k < n; ++k) {
-    NodeStencil s;
-    makeStencil(kernel_, l, x[k], y[k], z[k], s);
-    interpolateNode(s, p, l, vx, vy, vz, ux[k], uy[k], uz[k]);
-  }
+  withPoints(kernel_, [&](auto points) {
+    constexpr int P = decltype(points)::value;
+    for (std::size_t k = 0; k < n; ++k) {
+      NodeStencil s;
+      makeStencil<P>(l, x[k], y[k], z[k], s);
+      interpolateNode<P>(s, l, vx, vy, vz, ux[k], uy[k], uz[k]);
+    }
+  });
 }
 
 void ImmersedBoundary::computeStencils(const lbm::FluidSolver& fluid, std::size_t n,
@@ -158,32 +265,39 @@ void ImmersedBoundary::computeStencils(const lbm::FluidSolver& fluid, std::size_
   const LatticeShape l = shapeOf(fluid);
   out.nodes.resize(n);
   NodeStencil* s = out.nodes.data();
-  for (std::size_t k = 0; k < n; ++k) makeStencil(kernel_, l, x[k], y[k], z[k], s[k]);
+  withPoints(kernel_, [&](auto points) {
+    constexpr int P = decltype(points)::value;
+    for (std::size_t k = 0; k < n; ++k) makeStencil<P>(l, x[k], y[k], z[k], s[k]);
+  });
 }
 
 void ImmersedBoundary::spreadForces(lbm::FluidSolver& fluid, const KernelStencils& stencils,
                                     const double* fx, const double* fy,
                                     const double* fz) const noexcept {
-  const int p = supportPoints(kernel_);
   double* gx = fluid.forceX();
   double* gy = fluid.forceY();
   double* gz = fluid.forceZ();
   const std::size_t n = stencils.nodes.size();
   const NodeStencil* s = stencils.nodes.data();
-  for (std::size_t k = 0; k < n; ++k) spreadNode(s[k], p, fx[k], fy[k], fz[k], gx, gy, gz);
+  withPoints(kernel_, [&](auto points) {
+    constexpr int P = decltype(points)::value;
+    for (std::size_t k = 0; k < n; ++k) spreadNode<P>(s[k], fx[k], fy[k], fz[k], gx, gy, gz);
+  });
 }
 
 void ImmersedBoundary::interpolateVelocity(const lbm::FluidSolver& fluid,
                                            const KernelStencils& stencils, double* ux, double* uy,
                                            double* uz) const noexcept {
   const LatticeShape l = shapeOf(fluid);
-  const int p = supportPoints(kernel_);
   const double* vx = fluid.velocityXField();
   const double* vy = fluid.velocityYField();
   const double* vz = fluid.velocityZField();
   const std::size_t n = stencils.nodes.size();
   const NodeStencil* s = stencils.nodes.data();
-  for (std::size_t k = 0; k < n; ++k) interpolateNode(s[k], p, l, vx, vy, vz, ux[k], uy[k], uz[k]);
+  withPoints(kernel_, [&](auto points) {
+    constexpr int P = decltype(points)::value;
+    for (std::size_t k = 0; k < n; ++k) interpolateNode<P>(s[k], l, vx, vy, vz, ux[k], uy[k], uz[k]);
+  });
 }
 
 }  // namespace parachute::coupling

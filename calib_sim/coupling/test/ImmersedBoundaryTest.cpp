@@ -188,3 +188,50 @@ TEST(ImmersedBoundary, SpreadingNextToAWallIsTheAdjointOfInterpolation) {
                    f.forceZ()[m] * f.velocityZField()[m];
   EXPECT_NEAR(node_power, field_power, 1e-12 * std::abs(node_power) + 1e-18);
 }
+
+TEST(ImmersedBoundary, PrecomputedStencilsGiveBitIdenticalSpreadingAndInterpolation) {
+  // CoupledSolver computes the kernel once per step and reuses it for both transfers; that must
+  // be the same arithmetic as the overloads that take positions, for every kernel and geometry,
+  // next to walls and across the periodic boundary.
+  for (const auto g : {lbm::Geometry::duct, lbm::Geometry::shear_planes, lbm::Geometry::periodic}) {
+    for (const int points : {2, 3, 4}) {
+      auto c = box(g, 10);
+      c.body_force_x = 1e-4;
+      if (g == lbm::Geometry::shear_planes) c.wall_velocity = 0.01;
+      lbm::FluidSolver a(c), b(c);
+      for (int s = 0; s < 20; ++s) {
+        a.step();
+        b.step();
+      }
+      const ImmersedBoundary ib(coupling::deltaKernelFromPoints(points));
+      std::mt19937 rng(11);
+      std::uniform_real_distribution<double> pos(-0.49, 9.49), unwrapped(-25.0, 35.0), force(-1.0, 1.0);
+      const std::size_t n = 60;
+      std::vector<double> x(n), y(n), z(n), fx(n), fy(n), fz(n);
+      for (std::size_t k = 0; k < n; ++k) {
+        x[k] = unwrapped(rng);
+        y[k] = k % 3 == 0 ? (k % 2 ? 0.05 : 8.9) : pos(rng);
+        z[k] = k % 3 == 1 ? (k % 2 ? -0.4 : 9.3) : pos(rng);
+        fx[k] = force(rng);
+        fy[k] = force(rng);
+        fz[k] = force(rng);
+      }
+      coupling::KernelStencils stencils;
+      ib.computeStencils(a, n, x.data(), y.data(), z.data(), stencils);
+      ASSERT_EQ(stencils.nodes.size(), n);
+      std::vector<double> u1(3 * n), u2(3 * n);
+      ib.interpolateVelocity(a, n, x.data(), y.data(), z.data(), u1.data(), u1.data() + n, u1.data() + 2 * n);
+      ib.interpolateVelocity(b, stencils, u2.data(), u2.data() + n, u2.data() + 2 * n);
+      for (std::size_t k = 0; k < 3 * n; ++k) ASSERT_EQ(u1[k], u2[k]) << "points " << points << " entry " << k;
+      a.clearForce();
+      b.clearForce();
+      ib.spreadForces(a, n, x.data(), y.data(), z.data(), fx.data(), fy.data(), fz.data());
+      ib.spreadForces(b, stencils, fx.data(), fy.data(), fz.data());
+      for (std::size_t m = 0; m < a.fieldSize(); ++m) {
+        ASSERT_EQ(a.forceX()[m], b.forceX()[m]) << "points " << points << " field index " << m;
+        ASSERT_EQ(a.forceY()[m], b.forceY()[m]);
+        ASSERT_EQ(a.forceZ()[m], b.forceZ()[m]);
+      }
+    }
+  }
+}

@@ -55,11 +55,15 @@ inline LawValue evaluateLaw(const MembraneParameters& p, double i1, double i2) {
 
 // Geometry of an interior edge a-b with wings c (triangle a, b, c) and d (triangle b, a, d):
 // signed dihedral angle (> 0 where convex), length, and the gradients of both.
+// theta = atan2(sin_r, cos_r): sin_r and cos_r are r sin theta and r cos theta with r > 0.
+// Angle = false sets theta to 0 (the dihedral schemes need only sin_r and cos_r: no atan2).
 struct EdgeGeometry {
   double theta, length;
+  double sin_r, cos_r;
   V3 gtheta[4];  // d theta / d(a, b, c, d)
   V3 glength_b;  // d l / d b  (= -d l / d a)
 };
+template <bool Angle = true>
 inline EdgeGeometry edgeGeometry(V3 a, V3 b, V3 c, V3 d) {
   EdgeGeometry g;
   const V3 e = b - a;
@@ -69,7 +73,12 @@ inline EdgeGeometry edgeGeometry(V3 a, V3 b, V3 c, V3 d) {
   const double l = std::sqrt(l2);
   const double n1n = dot(n1, n1), n2n = dot(n2, n2);
   g.length = l;
-  g.theta = std::atan2(dot(cross(n1, n2), e) / l, dot(n1, n2));
+  g.sin_r = dot(cross(n1, n2), e) / l;
+  g.cos_r = dot(n1, n2);
+  if constexpr (Angle)
+    g.theta = std::atan2(g.sin_r, g.cos_r);
+  else
+    g.theta = 0.0;
   const V3 gc = (-l / n1n) * n1;
   const V3 gd = (-l / n2n) * n2;
   const double sc = dot(c - a, e) / l2;
@@ -114,6 +123,22 @@ inline double edgeBendingDerivative(BendingScheme s, double theta) {
     g = kTanE1 + kTanE2 * (a - kTanSwitch);
   }
   return theta < 0.0 ? -g : g;
+}
+// edgeBendingDerivative(s, atan2(sin_r, cos_r)) without the atan2 and the tan where it can:
+// sin θ = sin_r / r and tan(|θ|/2) = |sin_r| / (r + cos_r) (or (r - cos_r) / |sin_r| when
+// cos_r < 0, the well-conditioned form), r = |(cos_r, sin_r)|. The same function; the two
+// evaluations differ by rounding only (a few ulp). Beyond |θ| = 2π/3 (rare) it takes the
+// angle as edgeBendingDerivative does, bit for bit.
+inline double edgeBendingDerivativeSinCos(BendingScheme s, double sin_r, double cos_r) {
+  const double r = std::sqrt(cos_r * cos_r + sin_r * sin_r);
+  if (r == 0.0) return 0.0;  // atan2(0, 0) = 0; NaN goes on as NaN
+  if (s == BendingScheme::dihedral) return sin_r / r;
+  const double ay = std::abs(sin_r);
+  const double t = cos_r >= 0.0 ? ay / (r + cos_r) : (r - cos_r) / ay;
+  constexpr double kTanAtSwitch = 1.7320508075688772;  // tan(kTanSwitch / 2) = √3
+  if (!(t <= kTanAtSwitch)) return edgeBendingDerivative(s, std::atan2(sin_r, cos_r));
+  const double g = 2.0 * t * (1.0 + t * t);
+  return std::signbit(sin_r) ? -g : g;  // the sign of atan2(sin_r, cos_r)
 }
 // Signed dihedral angle of the interior edge a-b with wings c (triangle a, b, c) and d
 // (triangle b, a, d), > 0 where convex; 0 for a degenerate edge. Same as edgeGeometry().theta.
@@ -280,6 +305,7 @@ MembraneModel::MembraneModel(const TriangleMesh& reference, MembraneParameters p
   vertex_beta_.assign(node_count_, 0.0);
   edge_theta_.assign(edge_.size(), 0.0);
   tri_area_.assign(nt, 0.0);
+  tri_normal_.assign(nt * 4, 0.0);
 
   volume0_ = volume(X, Y, Z);
   area0_ = area(X, Y, Z);
@@ -288,8 +314,10 @@ MembraneModel::MembraneModel(const TriangleMesh& reference, MembraneParameters p
                                 " is not positive; triangles must be oriented outward");
 }
 
-double MembraneModel::elasticTriangle(int t, const double* x, const double* y, const double* z,
-                                      double* g) const noexcept {
+// Inlined into the force loops (otherwise one call per triangle, and the unused energy).
+[[gnu::always_inline]] inline double MembraneModel::elasticTriangle(int t, const double* x,
+                                                                    const double* y, const double* z,
+                                                                    double* g) const noexcept {
   const auto& tr = tri_[static_cast<std::size_t>(t)];
   const RefShape& r = ref_[static_cast<std::size_t>(t)];
   const V3 p0 = load(x, y, z, tr[0]);
@@ -333,13 +361,14 @@ void MembraneModel::computeForcesSerial(const double* x, const double* y, const 
   double* va = vertex_a_.data();
   double* valpha = vertex_alpha_.data();
   double* vbeta = vertex_beta_.data();
+  double* tnorm = tri_normal_.data();
   auto scatter = [&](int node, V3 v) {
     fx[node] += v.x;
     fy[node] += v.y;
     fz[node] += v.z;
   };
   for (std::size_t i = 0; i < nn; ++i) fx[i] = fy[i] = fz[i] = 0.0;
-  if (bending)
+  if (julicher)
     for (std::size_t i = 0; i < nn; ++i) vm[i] = va[i] = 0.0;
 
   // 1. Triangles: elastic forces, areas (total and per vertex), volume.
@@ -350,10 +379,17 @@ void MembraneModel::computeForcesSerial(const double* x, const double* y, const 
     const auto& tr = tri_[t];
     for (int k = 0; k < 3; ++k) scatter(tr[k], {g[3 * k], g[3 * k + 1], g[3 * k + 2]});
     const V3 a = load(x, y, z, tr[0]), b = load(x, y, z, tr[1]), c = load(x, y, z, tr[2]);
-    const double ar = triangleArea(a, b, c);
+    const V3 nv = cross(b - a, c - a);  // 2 A n, kept for step 5
+    const double len = std::sqrt(dot(nv, nv));
+    double* tn = tnorm + 4 * t;
+    tn[0] = nv.x;
+    tn[1] = nv.y;
+    tn[2] = nv.z;
+    tn[3] = len;
+    const double ar = 0.5 * len;  // triangleArea(a, b, c)
     area_sum += ar;
     vol_sum += dot(a, cross(b, c));
-    if (bending) {
+    if (julicher) {  // vertex areas A_i (the dihedral schemes do not use them)
       const double third = ar * (1.0 / 3.0);
       va[tr[0]] += third;
       va[tr[1]] += third;
@@ -366,9 +402,9 @@ void MembraneModel::computeForcesSerial(const double* x, const double* y, const 
     for (std::size_t e = 0; e < ne; ++e) {
       const Edge& ed = edge_[e];
       if (ed.d < 0) continue;
-      const EdgeGeometry g = edgeGeometry(load(x, y, z, ed.a), load(x, y, z, ed.b), load(x, y, z, ed.c),
-                                          load(x, y, z, ed.d));
-      const double w = -kd * edgeBendingDerivative(p.bending_scheme, g.theta);
+      const EdgeGeometry g = edgeGeometry<false>(load(x, y, z, ed.a), load(x, y, z, ed.b),
+                                                 load(x, y, z, ed.c), load(x, y, z, ed.d));
+      const double w = -kd * edgeBendingDerivativeSinCos(p.bending_scheme, g.sin_r, g.cos_r);
       scatter(ed.a, w * g.gtheta[0]);
       scatter(ed.b, w * g.gtheta[1]);
       scatter(ed.c, w * g.gtheta[2]);
@@ -419,8 +455,9 @@ void MembraneModel::computeForcesSerial(const double* x, const double* y, const 
     double ca = area_coef;
     if (julicher) ca += (vbeta[tr[0]] + vbeta[tr[1]] + vbeta[tr[2]]) * (1.0 / 3.0);
     if (ca != 0.0) {
-      const V3 nv = cross(b - a, c - a);
-      const double len = std::sqrt(dot(nv, nv));
+      const double* tn = tnorm + 4 * t;  // cross(b - a, c - a) and its length, from step 1
+      const V3 nv = {tn[0], tn[1], tn[2]};
+      const double len = tn[3];
       if (len > 0.0) {
         const V3 nh = (0.5 * ca / len) * nv;
         scatter(tr[0], -1.0 * cross(nh, c - b));
@@ -493,16 +530,18 @@ void MembraneModel::computeForces(const double* x, const double* y, const double
           for (int k = 0; k < 12; ++k) out[k] = 0.0;
           continue;
         }
-        const EdgeGeometry g = edgeGeometry(load(x, y, z, ed.a), load(x, y, z, ed.b),
-                                            load(x, y, z, ed.c), load(x, y, z, ed.d));
-        if (!julicher) {  // dihedral: the final force -kd sin θ ∇θ
-          const double w = -kd * edgeBendingDerivative(p.bending_scheme, g.theta);
+        if (!julicher) {  // dihedral: the final force -kd E'(θ) ∇θ
+          const EdgeGeometry g = edgeGeometry<false>(load(x, y, z, ed.a), load(x, y, z, ed.b),
+                                                     load(x, y, z, ed.c), load(x, y, z, ed.d));
+          const double w = -kd * edgeBendingDerivativeSinCos(p.bending_scheme, g.sin_r, g.cos_r);
           store(out, w * g.gtheta[0]);
           store(out + 3, w * g.gtheta[1]);
           store(out + 6, w * g.gtheta[2]);
           store(out + 9, w * g.gtheta[3]);
           continue;
         }
+        const EdgeGeometry g = edgeGeometry(load(x, y, z, ed.a), load(x, y, z, ed.b),
+                                            load(x, y, z, ed.c), load(x, y, z, ed.d));
         etheta[e] = g.length * g.theta;
         // ∇(l θ) = l ∇θ + θ ∇l
         store(out, g.length * g.gtheta[0] + (-g.theta) * g.glength_b);

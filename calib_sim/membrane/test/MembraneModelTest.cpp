@@ -284,6 +284,45 @@ TEST(MembraneModelBending, HalfAngleTangentEnergyGrowsWithoutBoundAsAnEdgeFoldsF
   EXPECT_NEAR(energyAt(BendingScheme::dihedral_tan, sw), 6.0 * dihedralModulusForTest(1.0), 1e-6);
 }
 
+TEST(MembraneModelGradient, DihedralHingeForceIsMinusTheEnergyGradientAtEveryFoldAngle) {
+  // The dihedral schemes evaluate E'(θ) from the sine and cosine of θ (no atan2 below 120
+  // degrees, the angle beyond): check the force on a hinge's wing node against a central
+  // difference of the energy at convex and concave angles on both sides of the switch.
+  for (BendingScheme scheme : {BendingScheme::dihedral, BendingScheme::dihedral_tan}) {
+    for (double theta : {-3.0, -2.3, -1.2, -0.2, 0.04, 0.7, 1.9, 2.05, 2.15, 2.8, 3.05}) {
+      TriangleMesh m;
+      m.x = {0.0, 1.0, 0.5, 0.45};
+      m.y = {0.0, 0.0, 0.8, -0.8 * std::cos(theta)};
+      m.z = {0.0, 0.0, 0.0, 0.8 * std::sin(theta)};
+      m.triangles = {{0, 1, 2}, {1, 0, 3}};
+      TriangleMesh flat = m;
+      flat.y[3] = -0.8;
+      flat.z[3] = 0.0;
+      MembraneParameters p;
+      p.shear_modulus = 1e-12;
+      p.area_dilation_ratio = 0.0;
+      p.bending_modulus = 1.0;
+      p.bending_scheme = scheme;
+      MembraneModel model(flat, p);
+      std::vector<double> fx(4), fy(4), fz(4);
+      model.computeForces(m.x.data(), m.y.data(), m.z.data(), fx.data(), fy.data(), fz.data());
+      const double h = 1e-6;
+      for (int dir = 0; dir < 3; ++dir) {
+        std::vector<double>* coord = dir == 0 ? &m.x : dir == 1 ? &m.y : &m.z;
+        const double c0 = (*coord)[3];
+        (*coord)[3] = c0 + h;
+        const double ep = model.energies(m.x.data(), m.y.data(), m.z.data()).total();
+        (*coord)[3] = c0 - h;
+        const double em = model.energies(m.x.data(), m.y.data(), m.z.data()).total();
+        (*coord)[3] = c0;
+        const double f = dir == 0 ? fx[3] : dir == 1 ? fy[3] : fz[3];
+        EXPECT_NEAR(f, -(ep - em) / (2.0 * h), 1e-6 * (1.0 + std::abs(f)))
+            << "scheme " << int(scheme) << " theta " << theta << " direction " << dir;
+      }
+    }
+  }
+}
+
 TEST(MembraneModelGradient, VolumeAndAreaPenaltyForcesAreMinusTheEnergyGradient) {
   MembraneParameters p;
   p.shear_modulus = 1e-12;

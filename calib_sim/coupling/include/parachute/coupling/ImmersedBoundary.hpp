@@ -34,11 +34,13 @@ namespace parachute::coupling {
 /// The kernel support of one node: per direction up to 4 weights and the flat offsets of the
 /// lattice indices they belong to (index(x, y, z) = ox[a] + oy[b] + oz[c]). The image sign of a
 /// point beyond a wall (-1) is folded into wy / wz; side_z is -1 / +1 for a point beyond the
-/// lower / upper z wall (0 inside), for the moving-wall term of interpolation.
+/// lower / upper z wall (0 inside), for the moving-wall term of interpolation. x_contiguous:
+/// ox[a] = ox[0] + a (the support does not wrap around the periodic x boundary).
 struct NodeStencil {
   double wx[4], wy[4], wz[4];
   std::int32_t ox[4], oy[4], oz[4];
   std::int8_t side_z[4];
+  bool x_contiguous;
 };
 
 /// Stencils of n nodes at one set of positions, for one fluid lattice (see

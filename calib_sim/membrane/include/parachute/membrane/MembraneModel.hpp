@@ -194,6 +194,7 @@ private:
   std::vector<double> vertex_beta_;   ///< dE_b/dA_i
   std::vector<double> edge_theta_;
   std::vector<double> tri_area_;
+  std::vector<double> tri_normal_;  ///< serial path: cross(b - a, c - a) and its length per triangle
 };
 
 }  // namespace parachute::membrane
