@@ -301,8 +301,7 @@ struct Pipeline::Impl final : TrackSink {
     ChannelGeometry g = detectChannelGeometry(background.image(), config.geometry, config.measurement.steady_x_um, found);
     const int margin = config.segmentation.band_margin_px;
     if (margin >= 0) {
-      const int y0 = static_cast<int>(std::floor(g.wall_top_y_px)) - margin;
-      const int y1 = static_cast<int>(std::ceil(g.wall_bottom_y_px)) + margin;
+      const auto [y0, y1] = segmentationBand(g, margin);
       segmenter.setBand(y0, y1);
       background.setRowRange(y0, y1);  // rows outside the band are never looked at again
       warm_row_begin.store(y0, std::memory_order_relaxed);

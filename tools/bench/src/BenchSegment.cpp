@@ -123,8 +123,7 @@ int main(int argc, char** argv) {
         if (!geometry) {
           std::vector<std::string> warnings;
           const auto g = pipeline::detectChannelGeometry(background.image(), cfg.geometry, cfg.measurement.steady_x_um, warnings);
-          const int y0 = static_cast<int>(std::floor(g.wall_top_y_px)) - cfg.segmentation.band_margin_px;
-          const int y1 = static_cast<int>(std::ceil(g.wall_bottom_y_px)) + cfg.segmentation.band_margin_px;
+          const auto [y0, y1] = pipeline::segmentationBand(g, cfg.segmentation.band_margin_px);
           segmenter.setBand(y0, y1);
           background.setRowRange(y0, y1);
           tracker.setGeometry(g);

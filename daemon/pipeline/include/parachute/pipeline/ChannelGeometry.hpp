@@ -3,6 +3,7 @@
 // Where the channel is in the frame: its walls, axis and entrance, found once from the
 // background image (the walls are its strongest horizontal edges) or set in configuration.
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -36,5 +37,14 @@ struct ChannelGeometry {
 /// Never throws on image content; allocates (set-up only).
 ChannelGeometry detectChannelGeometry(const ImageView16& background, const GeometryConfig& config,
                                       double steady_x_um, std::vector<std::string>& warnings);
+
+/// Rows [y0, y1) the segmenter and the background keep to: the walls widened by margin_px.
+struct RowBand {
+  int y0 = 0, y1 = 0;
+};
+inline RowBand segmentationBand(const ChannelGeometry& g, int margin_px) noexcept {
+  return {static_cast<int>(std::floor(g.wall_top_y_px)) - margin_px,
+          static_cast<int>(std::ceil(g.wall_bottom_y_px)) + margin_px};
+}
 
 }  // namespace parachute::pipeline
