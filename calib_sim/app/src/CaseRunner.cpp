@@ -281,8 +281,11 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
   const std::size_t ntri = solver.mesh().triangleCount();
   SilhouetteMeter meter(c.observables.pixel_size_um, c.channel.size_um, c.observables.subpixel_offsets,
                         static_cast<unsigned>(c.observables.seed));
-  // Ta's change is absolute (it passes near 0 for a parachute as wide as it is long), U_cell's relative.
-  SteadyStateDetector detector(2, c.run.steady_tolerance, c.run.min_transits, {true, false});
+  // Steady when both views' Ta and eps and U_cell hold (kDuctSteadyObservables): the surface node
+  // is the two views' mean, so each must be steady, not only the x-y Ta. Ta's change is absolute
+  // (it passes near 0 for a parachute as wide as it is long), eps's and U_cell's relative.
+  SteadyStateDetector detector(kDuctSteadyObservables.size(), c.run.steady_tolerance, c.run.min_transits,
+                               {true, true, false, false, false});
   // The camera looks along z; a cell rotated a quarter turn about the channel axis would show it
   // the (x, z) projection. Both are recorded: a shape with only two mirror planes looks different
   // from the two sides, and the daemon cannot tell which side it sees.
@@ -365,7 +368,8 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
                                 ": non-finite observables", step);
     }
     const double transit = u_cell > 0.0 ? (shape.length / dx_um) / u_cell : std::numeric_limits<double>::infinity();
-    const double q[2] = {shape.taylor_deformation, u_cell};
+    const double q[kDuctSteadyObservables.size()] = {shape.taylor_deformation, side.taylor_deformation,
+                                                     shape.confinement, side.confinement, u_cell};
     detector.add(static_cast<double>(step), q, transit);
     ts.append({static_cast<double>(step), s.units.timeToPhysical(static_cast<double>(step)), cen[0] * dx_um,
                cen[1] * dx_um, cen[2] * dx_um, vel[0] * vel_m_s, vel[1] * vel_m_s, vel[2] * vel_m_s,
@@ -416,6 +420,16 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
   summary["cell_velocity_m_s"] = u_cell * vel_m_s;
   summary["mean_velocity_m_s"] = U * vel_m_s;
   summary["residual"] = std::isfinite(detector.residual()) ? detector.residual() : 1.0;
+  {
+    nlohmann::json names = nlohmann::json::array(), per = nlohmann::json::object();
+    for (std::size_t k = 0; k < kDuctSteadyObservables.size(); ++k) {
+      names.push_back(kDuctSteadyObservables[k]);
+      const double r = detector.residuals()[k];
+      per[kDuctSteadyObservables[k]] = std::isfinite(r) ? r : 1.0;
+    }
+    summary["steady_observables"] = names;
+    summary["residuals"] = per;
+  }
   summary["transits"] = detector.periods();
   summary["steps"] = steps;
   summary["sample_interval_steps"] = interval;
@@ -701,6 +715,17 @@ nlohmann::json runDuctPoiseuille(const CaseSetup& s, const fs::path& out, const 
 }
 
 }  // namespace
+
+bool steadyUnderTheDuctCriterion(const nlohmann::json& summary) {
+  if (!summary.value("steady", false) || summary.value("status", std::string()) != "steady") return false;
+  if (!summary.contains("steady_observables") || !summary["steady_observables"].is_array()) return false;
+  const auto& names = summary["steady_observables"];
+  if (names.size() != kDuctSteadyObservables.size()) return false;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    if (!names[k].is_string() || names[k].get<std::string>() != kDuctSteadyObservables[k]) return false;
+  }
+  return true;
+}
 
 nlohmann::json runCase(const CaseSetup& setup, const fs::path& out_dir, const RunOptions& options) {
   fs::create_directories(out_dir);

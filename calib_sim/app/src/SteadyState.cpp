@@ -12,7 +12,8 @@ namespace parachute::simapp {
 SteadyStateDetector::SteadyStateDetector(std::size_t quantities, double tolerance, double min_periods,
                                          std::vector<bool> absolute)
     : n_(quantities), absolute_(std::move(absolute)), tolerance_(tolerance), min_periods_(min_periods),
-      residual_(std::numeric_limits<double>::infinity()) {
+      residual_(std::numeric_limits<double>::infinity()),
+      residuals_(quantities, std::numeric_limits<double>::infinity()) {
   if (quantities == 0 || !(tolerance > 0.0) || !(min_periods >= 0.0)) {
     throw std::invalid_argument("SteadyStateDetector: need >= 1 quantity, tolerance > 0, min_periods >= 0");
   }
@@ -24,6 +25,7 @@ bool SteadyStateDetector::add(double t, const double* q, double period) {
   t_.push_back(t);
   q_.insert(q_.end(), q, q + n_);
   residual_ = std::numeric_limits<double>::infinity();
+  std::fill(residuals_.begin(), residuals_.end(), residual_);
   steady_ = false;
   if (!(period > 0.0) || !std::isfinite(period)) return false;
   periods_ = (t - t_.front()) / period;
@@ -34,26 +36,26 @@ bool SteadyStateDetector::add(double t, const double* q, double period) {
   const std::size_t hi = static_cast<std::size_t>(it - t_.begin());
   const std::size_t lo = hi - 1;
   const double w = hi < t_.size() && t_[hi] > t_[lo] ? (t_old - t_[lo]) / (t_[hi] - t_[lo]) : 0.0;
-  double r = 0.0;
+  r_t_.push_back(t);
   for (std::size_t k = 0; k < n_; ++k) {
     const double a = q_[lo * n_ + k];
     const double b = hi < t_.size() ? q_[hi * n_ + k] : a;
     const double old = a + w * (b - a);
     const double now = q[k];
     const double scale = absolute_[k] ? 1.0 : std::abs(now);
-    const double rk = scale > 0.0 ? std::abs(now - old) / scale : (now == old ? 0.0 : 1.0);
-    r = std::max(r, rk);
+    double rk = scale > 0.0 ? std::abs(now - old) / scale : (now == old ? 0.0 : 1.0);
+    if (!std::isfinite(rk)) rk = std::numeric_limits<double>::infinity();
+    r_.push_back(rk);
   }
-  if (!std::isfinite(r)) r = std::numeric_limits<double>::infinity();
   // The change over one period must have stayed below the tolerance for a whole period: a
   // drifting or oscillating shape can match its value of one period ago at a single instant.
-  r_t_.push_back(t);
-  r_.push_back(r);
   const auto first = std::upper_bound(r_t_.begin(), r_t_.end(), t - period);
   const bool full_window = first != r_t_.begin();
-  double window_max = 0.0;
-  for (auto i = static_cast<std::size_t>(first - r_t_.begin()); i < r_.size(); ++i) window_max = std::max(window_max, r_[i]);
-  residual_ = window_max;
+  std::fill(residuals_.begin(), residuals_.end(), 0.0);
+  for (auto i = static_cast<std::size_t>(first - r_t_.begin()); i < r_t_.size(); ++i) {
+    for (std::size_t k = 0; k < n_; ++k) residuals_[k] = std::max(residuals_[k], r_[i * n_ + k]);
+  }
+  residual_ = *std::max_element(residuals_.begin(), residuals_.end());
   steady_ = periods_ >= min_periods_ && full_window && residual_ < tolerance_;
   return steady_;
 }

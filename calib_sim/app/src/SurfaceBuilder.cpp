@@ -3,6 +3,7 @@
 #include "parachute/simapp/SurfaceBuilder.hpp"
 
 #include <parachute/Version.hpp>
+#include <parachute/simapp/CaseRunner.hpp>
 #include <parachute/simapp/RunOutput.hpp>
 
 #include <cmath>
@@ -103,11 +104,14 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incompl
     node.velocity_ratio = s.at("velocity_ratio").get<double>();
     node.cell_capillary_number = s.at("cell_capillary_number").get<double>();
     node.steady_residual = s.value("residual", nan);
-    node.steady = s.value("steady", false);
+    node.steady = steadyUnderTheDuctCriterion(s);
     if (s.contains("silhouette_xy_over_h")) {
       node.silhouette_xy_over_h = s["silhouette_xy_over_h"].get<std::vector<double>>();
     }
-    if (!node.steady) unsteady.push_back(folder + " (residual " + std::to_string(node.steady_residual) + ")");
+    if (!node.steady) {
+      unsteady.push_back(folder + (s.value("steady", false) ? " (steady on x-y Ta and U_cell only, the older criterion)"
+                                                              : " (residual " + std::to_string(node.steady_residual) + ")"));
+    }
     if (case_parameters.is_null()) case_parameters = s.value("parameters", nlohmann::json());
     record["steady"] = node.steady;
     record["steady_residual"] = node.steady_residual;

@@ -118,10 +118,13 @@ bool finishedAndMatching(const fs::path& dir, const SweepPlan& plan, const Sweep
   return true;
 }
 
-// A finished case that stopped unsteady at a limit (not diverged) and left its final shape.
+// A finished case that stopped unsteady at a limit (not diverged), or was called steady by the
+// older criterion (x-y Ta and U_cell only), and left its final shape.
 bool extendable(const fs::path& dir, const SweepCase& c) {
   const nlohmann::json s = readJson(dir / c.folder / "summary.json");
-  return s.value("status", std::string()) == "unsteady" && fs::exists(dir / c.folder / "final_shape.json");
+  const std::string status = s.value("status", std::string());
+  const bool continue_it = status == "unsteady" || (status == "steady" && !steadyUnderTheDuctCriterion(s));
+  return continue_it && fs::exists(dir / c.folder / "final_shape.json");
 }
 
 }  // namespace
@@ -136,7 +139,7 @@ void refineSteadyCases(const SweepPlan& plan, const fs::path& dir, const SweepOp
       if (c.size_index % o.ranks != o.rank) continue;
       const fs::path case_dir = dir / c.folder;
       if (!fs::exists(case_dir / "summary.json") || !fs::exists(case_dir / "final_shape.json")) continue;
-      if (!readJson(case_dir / "summary.json").value("steady", false)) continue;
+      if (!steadyUnderTheDuctCriterion(readJson(case_dir / "summary.json"))) continue;
       const CaseConfig base = plan.caseConfig(c);
       if (resolution <= base.resolution) {
         throw CaseError("sweep '" + plan.source + "': --refine " + std::to_string(resolution) +

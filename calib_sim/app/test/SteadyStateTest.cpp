@@ -45,6 +45,21 @@ TEST(SteadyState, EitherQuantityChangingPreventsSteadiness) {
   EXPECT_GT(d.residual(), 1e-3);
 }
 
+TEST(SteadyState, ReportsTheResidualOfEachQuantityAndTheLargestAsTheResidual) {
+  // Quantity 0 constant, 1 drifting by 0.2 % per period, 2 by 0.05 %: only 1 keeps it unsteady.
+  SteadyStateDetector d(3, 1e-3, 1.0);
+  for (int t = 0; t <= 1000; ++t) {
+    const double q[3] = {0.3, 1.0 * std::exp(0.002 * t / 100.0), 0.8 * std::exp(-0.0005 * t / 100.0)};
+    d.add(t, q, 100.0);
+  }
+  ASSERT_EQ(d.residuals().size(), 3u);
+  EXPECT_NEAR(d.residuals()[0], 0.0, 1e-15);
+  EXPECT_NEAR(d.residuals()[1], 1.0 - std::exp(-0.002), 1e-6);
+  EXPECT_NEAR(d.residuals()[2], std::exp(0.0005) - 1.0, 1e-6);
+  EXPECT_EQ(d.residual(), d.residuals()[1]);
+  EXPECT_FALSE(d.steady());
+}
+
 TEST(SteadyState, AnOscillationThatMatchesItsValueOfOnePeriodAgoIsNeverSteady) {
   // Period 100 * 2 pi / 1.5: the change over 100 passes through zero twice per cycle.
   SteadyStateDetector d(1, 1e-3, 1.0);

@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+#include <parachute/simapp/CaseRunner.hpp>
 #include <parachute/simapp/RunOutput.hpp>
 #include <parachute/simapp/SurfaceBuilder.hpp>
 
@@ -43,7 +44,8 @@ struct FakeSweep {
                              {"taylor_deformation", ta(ca[j], size[i])}, {"velocity_ratio", ratio(size[i])},
                              {"cell_capillary_number", ca[j] * ratio(size[i])}, {"residual", 4e-4},
                              {"steps", 1000}, {"parameters", {{"resolution", 16}, {"mesh_nodes", 642}}},
-                             {"silhouette_xy_over_h", {0.5, 0.0, 0.0, 0.5, -0.5, 0.0}}});
+                             {"silhouette_xy_over_h", {0.5, 0.0, 0.0, 0.5, -0.5, 0.0}},
+                             {"steady_observables", kDuctSteadyObservables}});
         ++index;
       }
     }
@@ -117,6 +119,24 @@ TEST(SurfaceBuilder, RefusesAnUnsteadyCase) {
   s["status"] = "unsteady";
   writeJsonAtomically(f.dir / "case-0003" / "summary.json", s);
   EXPECT_THROW(buildSurface(f.dir, false), SurfaceBuildError);
+}
+
+TEST(SurfaceBuilder, RefusesACaseCalledSteadyOnlyByTheOlderCriterionNamingIt) {
+  // Before 2026-12-17 a run was steady when the x-y Ta and U_cell held; eps and the x-z view
+  // could still drift. Such a summary has no "steady_observables".
+  FakeSweep f("surface_old_criterion");
+  auto s = readJson(f.dir / "case-0004" / "summary.json");
+  s.erase("steady_observables");
+  writeJsonAtomically(f.dir / "case-0004" / "summary.json", s);
+  try {
+    buildSurface(f.dir, false);
+    FAIL();
+  } catch (const SurfaceBuildError& e) {
+    EXPECT_NE(std::string(e.what()).find("case-0004 (steady on x-y Ta and U_cell only"), std::string::npos) << e.what();
+  }
+  SurfaceBuildReport r;
+  EXPECT_FALSE(buildSurface(f.dir, true, &r).node(0, 4).steady);  // case 4 = size 0, Ca 4
+  EXPECT_EQ(r.unsteady, 1);
 }
 
 TEST(SurfaceBuilder, IncompletePreviewIsLabelledAsSuch) {

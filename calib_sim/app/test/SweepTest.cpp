@@ -157,6 +157,35 @@ TEST(Sweep, ExtendingRunsUnsteadyCasesAgainFromTheirOwnFinalShapeAndKeepsTheEarl
   fs::remove_all(d);
 }
 
+TEST(Sweep, ExtendsACaseThatTheOlderCriterionCalledSteadyAndKeepsOneThatTodaysCriterionDid) {
+  const fs::path d = freshDir("extend_old_steady");
+  const SweepPlan p = loadSweep(kData / "tiny_sweep.toml");
+  SweepOptions o;
+  o.snapshots = false;
+  ASSERT_EQ(runSweep(p, d, o).ran, 2);
+  // Pretend case 0 was steady under the older criterion (no steady_observables), case 1 under today's.
+  auto old = readJson(d / "case-0000" / "summary.json");
+  old["status"] = "steady";
+  old["steady"] = true;
+  old.erase("steady_observables");
+  writeJsonAtomically(d / "case-0000" / "summary.json", old);
+  auto now = readJson(d / "case-0001" / "summary.json");
+  ASSERT_EQ(now.at("steady_observables").size(), kDuctSteadyObservables.size());
+  ASSERT_EQ(now.at("residuals").size(), kDuctSteadyObservables.size());
+  now["status"] = "steady";
+  now["steady"] = true;
+  writeJsonAtomically(d / "case-0001" / "summary.json", now);
+  EXPECT_FALSE(steadyUnderTheDuctCriterion(old));
+  EXPECT_TRUE(steadyUnderTheDuctCriterion(now));
+  o.extend_unsteady = true;
+  const SweepOutcome again = runSweep(p, d, o);
+  EXPECT_EQ(again.extended, 1);
+  EXPECT_EQ(again.skipped, 1);
+  EXPECT_TRUE(fs::exists(d / "case-0000" / "summary-1.json"));
+  EXPECT_FALSE(fs::exists(d / "case-0001" / "summary-1.json"));
+  fs::remove_all(d);
+}
+
 TEST(RunCase, StartsFromAShapeOfAnotherResolutionAtTheSamePhysicalPlace) {
   const fs::path a = freshDir("seq_coarse");
   const fs::path b = freshDir("seq_fine");

@@ -14,6 +14,7 @@
 
 #include <parachute/simapp/CaseSetup.hpp>
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -45,6 +46,18 @@ struct RunOptions {
   std::filesystem::path initial_shape;
   std::string initial_shape_label;                   ///< e.g. "steady shape of case-0003"
 };
+
+/// rbc_duct: the observables that must all hold, over one transit, for a run to be steady, in
+/// summary.json's "steady_observables" order (x-y and x-z views' Ta and eps, then U_cell). Until
+/// 2026-12-17 only the x-y Ta and U_cell were checked; such runs met the criterion while eps and
+/// the x-z view still drifted by 0.3-1 % per transit (simulator.md, "Session 5").
+inline constexpr std::array<const char*, 5> kDuctSteadyObservables = {
+    "taylor_deformation", "taylor_deformation_xz", "confinement", "confinement_xz", "cell_velocity"};
+
+/// True when an rbc_duct summary.json says steady under today's criterion: status steady and
+/// its "steady_observables" are kDuctSteadyObservables. An older summary (steady on Ta and U_cell
+/// alone) is not, and a sweep with extend_unsteady continues it.
+bool steadyUnderTheDuctCriterion(const nlohmann::json& summary);
 
 /// Runs the case and writes out_dir/{summary.json, timeseries.h5, mesh-*.vtk, case.toml} and,
 /// for rbc_duct, final_shape.json (node positions: x relative to the centroid, y and z absolute,

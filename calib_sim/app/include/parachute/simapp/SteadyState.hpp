@@ -32,6 +32,8 @@ class SteadyStateDetector {
   /// Largest change over one period among the samples of the last period (infinity until one
   /// full period of history exists).
   double residual() const noexcept { return residual_; }
+  /// The same per quantity (in the order of add()'s `q`); residual() is their largest.
+  const std::vector<double>& residuals() const noexcept { return residuals_; }
   bool steady() const noexcept { return steady_; }
   /// Elapsed time in periods (time since the first sample over the current period).
   double periods() const noexcept { return periods_; }
@@ -43,8 +45,9 @@ class SteadyStateDetector {
   double min_periods_;
   std::vector<double> t_;
   std::vector<double> q_;  // n_ per sample
-  std::vector<double> r_t_, r_;  // change over one period, at the samples that have one
+  std::vector<double> r_t_, r_;  // change over one period (n_ per entry of r_t_), at the samples that have one
   double residual_;
+  std::vector<double> residuals_;
   double periods_ = 0.0;
   bool steady_ = false;
 };
