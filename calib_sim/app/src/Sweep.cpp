@@ -100,6 +100,23 @@ std::string duration(double s) {
   return buf;
 }
 
+// An extension that was interrupted (killed, out of time) has already moved the previous piece's
+// summary.json, run.log and final_shape.json to their "-K" names and not written new ones yet. Put
+// the latest piece back, so that the case is again a finished piece that --extend-unsteady
+// continues, instead of a case that starts again from rest (and later overwrites summary-K).
+void recoverInterruptedExtension(const fs::path& case_dir) {
+  if (fs::exists(case_dir / "summary.json")) return;
+  int k = 0;
+  while (fs::exists(case_dir / ("summary-" + std::to_string(k + 1) + ".json"))) ++k;
+  if (k == 0) return;
+  const std::string n = std::to_string(k);
+  if (!fs::exists(case_dir / ("final_shape-" + n + ".json"))) return;
+  fs::rename(case_dir / ("final_shape-" + n + ".json"), case_dir / "final_shape.json");
+  std::error_code ec;
+  fs::rename(case_dir / ("run-" + n + ".log"), case_dir / "run.log", ec);  // replaces the interrupted log
+  fs::rename(case_dir / ("summary-" + n + ".json"), case_dir / "summary.json");  // last: marks it finished
+}
+
 // True if finished; throws if finished with other parameters.
 bool finishedAndMatching(const fs::path& dir, const SweepPlan& plan, const SweepCase& c) {
   const fs::path file = dir / c.folder / "summary.json";
@@ -317,6 +334,7 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
   std::vector<const SweepCase*> pending;
   std::vector<bool> extend(plan.cases.size(), false);
   for (const auto& c : plan.cases) {
+    if (c.size_index % o.ranks == o.rank) recoverInterruptedExtension(dir / c.folder);  // this rank's cases only
     if (finishedAndMatching(dir, plan, c)) {
       if (o.extend_unsteady && extendable(dir, c)) {
         extend[static_cast<std::size_t>(c.index)] = true;

@@ -186,6 +186,30 @@ TEST(Sweep, ExtendsACaseThatTheOlderCriterionCalledSteadyAndKeepsOneThatTodaysCr
   fs::remove_all(d);
 }
 
+TEST(Sweep, AnInterruptedExtensionIsContinuedFromTheLastFinishedPieceNotRestartedFromRest) {
+  const fs::path d = freshDir("extend_interrupted");
+  const SweepPlan p = loadSweep(kData / "tiny_sweep.toml");  // 200 steps: every case ends unsteady
+  SweepOptions o;
+  o.snapshots = false;
+  ASSERT_EQ(runSweep(p, d, o).ran, 2);
+  const auto first = readJson(d / "case-0000" / "summary.json");
+  // What an extension does before it runs, then killed: the piece moved aside, nothing new yet.
+  const fs::path c0 = d / "case-0000";
+  fs::rename(c0 / "summary.json", c0 / "summary-1.json");
+  fs::rename(c0 / "run.log", c0 / "run-1.log");
+  fs::rename(c0 / "final_shape.json", c0 / "final_shape-1.json");
+  o.extend_unsteady = true;
+  const SweepOutcome again = runSweep(p, d, o);
+  EXPECT_EQ(again.extended, 2);  // case 0 recovered and extended, case 1 extended as usual
+  const auto now = readJson(c0 / "summary.json");
+  ASSERT_EQ(now.at("earlier_runs").size(), 1u);
+  EXPECT_EQ(now["earlier_runs"][0].at("steps"), first.at("steps"));
+  EXPECT_EQ(readJson(c0 / "summary-1.json").at("steps"), first.at("steps"));
+  EXPECT_FALSE(fs::exists(c0 / "summary-2.json"));
+  EXPECT_NE(now.at("initial_state").get<std::string>().find("own final shape"), std::string::npos);
+  fs::remove_all(d);
+}
+
 TEST(RunCase, StartsFromAShapeOfAnotherResolutionAtTheSamePhysicalPlace) {
   const fs::path a = freshDir("seq_coarse");
   const fs::path b = freshDir("seq_fine");
