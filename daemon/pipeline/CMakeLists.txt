@@ -7,6 +7,7 @@ target_sources(parachute_pipeline PRIVATE
   src/MedianBackground.cpp
   src/Segmenter.cpp
   src/detail/ThresholdBits.cpp
+  src/detail/SmallSelect.cpp
   src/ChannelGeometry.cpp
   src/Tracker.cpp
   src/CellAggregator.cpp

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "parachute/pipeline/Segmenter.hpp"
 
+#include "detail/SmallSelect.hpp"
 #include "detail/ThresholdBits.hpp"
 
 #include <algorithm>
@@ -17,39 +18,46 @@ constexpr int kMaxWords = 8;          // bit-mask rows up to 512 px wide
 constexpr double kNoiseAreaPx = 3.0;  // smaller raw components are noise, silently ignored
 
 // Calls emit(begin, end) for every run of set bits in bits[0, words) (bit x % 64 of word x / 64
-// is pixel x; bits past the row's end are zero). Empty words are stepped over; a run may cross
-// words.
+// is pixel x; bits past the row's end are zero), left to right. bits[words] is scratch: it holds
+// a sentinel that ends the skip over empty words (most of a row) without a bound check. A run
+// may cross words.
 template <typename Emit>
-inline void scanBitRuns(const std::uint64_t* bits, int words, Emit&& emit) noexcept {
-  int open = -1;  // start of a run that reached the end of the previous word
-  for (int k = 0; k < words; ++k) {
+inline void scanBitRuns(std::uint64_t* bits, int words, Emit&& emit) noexcept {
+  bits[words] = 1;
+  int k = 0;
+  for (;;) {
+    while (bits[k] == 0) ++k;
+    if (k >= words) return;
     std::uint64_t v = bits[k];
-    const int base = k << 6;
-    if (open >= 0) {
-      const int ones = std::countr_one(v);
-      if (ones == 64) continue;
-      emit(open, base + ones);
-      open = -1;
-      v &= ~0ULL << ones;  // ones < 64
-    }
     while (v != 0) {
       const int b = std::countr_zero(v);
       const int len = std::countr_one(v >> b);
-      if (b + len >= 64) {
-        open = base + b;
-        break;
+      if (b + len < 64) {
+        emit((k << 6) + b, (k << 6) + b + len);
+        v &= ~0ULL << (b + len);
+        continue;
       }
-      emit(base + b, base + b + len);
-      v &= ~0ULL << (b + len);
+      // The run reaches the word's last bit: it goes on through the full words after it.
+      const int start = (k << 6) + b;
+      ++k;
+      while (k < words && bits[k] == ~0ULL) ++k;
+      if (k >= words) {
+        emit(start, words << 6);
+        return;
+      }
+      const int ones = std::countr_one(bits[k]);  // < 64
+      emit(start, (k << 6) + ones);
+      v = bits[k] & (~0ULL << ones);
     }
+    ++k;
   }
-  if (open >= 0) emit(open, words << 6);
 }
 
 // RawMoments::addRun in integers. Every term addRun adds is a multiple of 1/4 far below 2^50 (pixel
 // centres are half-integers, frames at most 65536 px wide), so its double sums are exact and
 // equal these integer sums, kept in quarters and converted once: the same RawMoments, bit for
-// bit, at a third of the cost.
+// bit, at a third of the cost. The sum of (2x + 1)^2 over a run is a difference of two entries
+// of a prefix table (Segmenter::odd_square_sums_).
 struct QuarterMoments {
   std::int64_t n = 0;     // m00
   std::int64_t sx2 = 0;   // 2 m10
@@ -57,18 +65,16 @@ struct QuarterMoments {
   std::int64_t sxx4 = 0;  // 4 m20
   std::int64_t sxy4 = 0;  // 4 m11
   std::int64_t syy4 = 0;  // 4 m02
-  void addRun(int y, int x_begin, int x_end) noexcept {
+  // odd_square_sums[x] = sum over i < x of (2 i + 1)^2; 0 <= x_begin, x_end < its size.
+  void addRun(const std::int64_t* odd_square_sums, int y, int x_begin, int x_end) noexcept {
     if (x_end <= x_begin) return;
     const std::int64_t len = x_end - x_begin;
-    const std::int64_t b = x_begin, e = x_end;
-    const std::int64_t sum_x = (b + e - 1) * len / 2;                                  // sum of x
-    const std::int64_t sum_xx = ((e - 1) * e * (2 * e - 1) - (b - 1) * b * (2 * b - 1)) / 6;  // sum of x^2
     const std::int64_t cy2 = 2 * static_cast<std::int64_t>(y) + 1;                     // 2 (y + 0.5)
-    const std::int64_t sc2 = len * (b + e);                                            // 2 sum of (x + 0.5)
+    const std::int64_t sc2 = len * (static_cast<std::int64_t>(x_begin) + x_end);       // 2 sum of (x + 0.5)
     n += len;
     sx2 += sc2;
     sy2 += len * cy2;
-    sxx4 += 4 * sum_xx + 4 * sum_x + len;
+    sxx4 += odd_square_sums[x_end] - odd_square_sums[x_begin];                        // 4 sum of (x + 0.5)^2
     sxy4 += sc2 * cy2;
     syy4 += len * cy2 * cy2;
   }
@@ -155,16 +161,22 @@ Segmenter::Segmenter(const SegmentationConfig& config, double pixel_size_um, dou
   const std::size_t h = static_cast<std::size_t>(max_height_px);
   row_kernel_ = detail::thresholdBitsKernel(config.polarity);
   row_bits_.assign((w + 63) / 64 + 1, 0);
+  odd_square_sums_.resize(w + 1);
+  odd_square_sums_[0] = 0;
+  for (std::size_t x = 0; x < w; ++x) {
+    const auto odd = static_cast<std::int64_t>(2 * x + 1);
+    odd_square_sums_[x + 1] = odd_square_sums_[x] + odd * odd;
+  }
   const std::size_t run_capacity = h * (w / 2 + 1);
   raw_runs_.resize(run_capacity);
   parent_.resize(run_capacity);
-  component_of_.resize(run_capacity);
-  order_.resize(run_capacity);
-  components_.resize(run_capacity);
+  root_stats_.resize(run_capacity);
+  roots_.resize(run_capacity);
   objects_.resize(static_cast<std::size_t>(config.max_objects));
   final_runs_.resize(2 * run_capacity + 64);
   refined_runs_.resize(run_capacity);
-  median_scratch_.resize(64);
+  median_scratch_.assign(detail::kSelectBlock, 0);
+  select_kernel_ = detail::kthSmallestKernel();
   const std::size_t bit_rows = h + 2 * (static_cast<std::size_t>(config.opening_radius_px) + 1) + 2;
   bits_.assign(bit_rows * kMaxWords, 0);
   bits_tmp_.assign(bit_rows * kMaxWords, 0);
@@ -193,90 +205,119 @@ double Segmenter::thresholdFor(double noise_sigma) const noexcept {
   return std::max(config_.threshold_sigma * noise_sigma, config_.threshold_min_grey);
 }
 
-void Segmenter::thresholdRows(const ImageView16& frame, const ImageView16& background, int threshold) noexcept {
+// The threshold pass and the labelling in one sweep down the band: each row's bits come from
+// the row kernel, its runs are read off the words and each run is joined at once to the runs of
+// the previous row that it touches (8-connectivity), by union-find in which the smaller index
+// is the root, so a component's root is its first run in raster order. The statistics of a
+// component (box, area, runs, rows with more than one run) are kept at its root and merged when
+// two roots join. Then one forward pass over the runs, in which parent_[i] < i for every
+// non-root, finds each run's root and puts the run at its component's place in the hand-off.
+void Segmenter::labelBand(const ImageView16& frame, const ImageView16& background, int threshold,
+                          SegmentHandoff& out) noexcept {
   const int w = frame.width;
   const int words = (w + 63) / 64;
   const int y0 = std::min(band_begin_, frame.height);
   const int y1 = std::min(band_end_, frame.height);
   const auto t = static_cast<std::uint16_t>(std::clamp(threshold, 0, 65535));
   std::uint64_t* bits = row_bits_.data();
-  for (int y = y0; y < y1; ++y) {
-    row_kernel_(frame.row(y), background.row(y), bits, w, t);
-    scanBitRuns(bits, words, [&](int b, int e) { raw_runs_[raw_run_count_++] = PixelRun{y, b, e}; });
-  }
-}
-
-void Segmenter::labelRuns() noexcept {
-  const std::size_t n = raw_run_count_;
-  for (std::size_t i = 0; i < n; ++i) parent_[i] = static_cast<std::int32_t>(i);
-  auto find = [this](std::int32_t i) {
-    while (parent_[i] != i) {
-      parent_[i] = parent_[parent_[i]];
-      i = parent_[i];
+  PixelRun* runs = raw_runs_.data();
+  std::int32_t* parent = parent_.data();
+  RootStats* stats = root_stats_.data();
+  std::int32_t* roots = roots_.data();
+  std::int32_t n = 0;        // runs so far
+  std::int32_t n_roots = 0;  // components created (merged ones included)
+  auto find = [parent](std::int32_t i) {
+    while (parent[i] != i) {
+      parent[i] = parent[parent[i]];
+      i = parent[i];
     }
     return i;
   };
-  auto unite = [&](std::int32_t a, std::int32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return;
-    if (a < b) parent_[b] = a;
-    else parent_[a] = b;
-  };
-  std::size_t prev_begin = 0, prev_end = 0;
-  int prev_y = -2;
-  std::size_t i = 0;
-  while (i < n) {
-    const int y = raw_runs_[i].y;
-    const std::size_t cur_begin = i;
-    while (i < n && raw_runs_[i].y == y) ++i;
-    const std::size_t cur_end = i;
-    if (prev_y == y - 1) {
-      std::size_t p = prev_begin;
-      for (std::size_t c = cur_begin; c < cur_end; ++c) {
-        const PixelRun& rc = raw_runs_[c];
-        // 8-connectivity: [p0, p1) touches [c0, c1) when p0 <= c1 and c0 <= p1.
-        while (p < prev_end && raw_runs_[p].x_end < rc.x_begin) ++p;
-        for (std::size_t q = p; q < prev_end && raw_runs_[q].x_begin <= rc.x_end; ++q)
-          unite(static_cast<std::int32_t>(c), static_cast<std::int32_t>(q));
+  std::int32_t prev_begin = 0, prev_end = 0;  // runs of row y - 1 (none before the band)
+  for (int y = y0; y < y1; ++y) {
+    row_kernel_(frame.row(y), background.row(y), bits, w, t);
+    const std::int32_t cur_begin = n;
+    std::int32_t p = prev_begin;
+    scanBitRuns(bits, words, [&](int xb, int xe) {
+      const std::int32_t i = n++;
+      runs[i] = PixelRun{y, xb, xe};
+      // [p0, p1) of row y - 1 touches [xb, xe) when p0 <= xe and xb <= p1.
+      while (p < prev_end && runs[p].x_end < xb) ++p;
+      std::int32_t root = -1;
+      for (std::int32_t q = p; q < prev_end && runs[q].x_begin <= xe; ++q) {
+        const std::int32_t rq = find(q);
+        if (root < 0) {
+          root = rq;
+        } else if (rq != root) {
+          // Two components meet: each has a run in row y - 1, so the union has a row of two runs.
+          const std::int32_t lo = std::min(root, rq), hi = std::max(root, rq);
+          RootStats& a = stats[lo];
+          const RootStats& b = stats[hi];
+          a.x0 = std::min(a.x0, b.x0);
+          a.x1 = std::max(a.x1, b.x1);
+          a.last_row = std::max(a.last_row, b.last_row);
+          a.area += b.area;
+          a.run_count += b.run_count;
+          a.multi_run_rows = true;
+          parent[hi] = lo;
+          root = lo;
+        }
       }
-    }
+      if (root < 0) {
+        parent[i] = i;
+        stats[i] = RootStats{xb, xe, y, xe - xb, 1, 0, false};
+        roots[n_roots++] = i;
+      } else {
+        parent[i] = root;
+        RootStats& s = stats[root];
+        s.x0 = std::min(s.x0, xb);
+        s.x1 = std::max(s.x1, xe);
+        s.multi_run_rows |= s.last_row == y;
+        s.last_row = y;
+        s.area += xe - xb;
+        ++s.run_count;
+      }
+    });
     prev_begin = cur_begin;
-    prev_end = cur_end;
-    prev_y = y;
+    prev_end = n;
   }
-  // Components in order of their first run (top-left first); runs grouped by counting sort.
-  component_count_ = 0;
-  for (std::size_t r = 0; r < n; ++r) {
-    const std::int32_t root = find(static_cast<std::int32_t>(r));
-    if (root == static_cast<std::int32_t>(r)) {
-      component_of_[r] = static_cast<std::int32_t>(component_count_);
-      const PixelRun& run = raw_runs_[r];
-      components_[component_count_++] =
-          Component{run.x_begin, run.y, run.x_end, run.y + 1, 0, 0, 0.0, false, false, -1};
-    } else {
-      component_of_[r] = component_of_[root];
+  // Components in order of their first run (top-left first); noise (< kNoiseAreaPx) is left out.
+  // Every component big enough to be kept goes to the hand-off: which of them finish() keeps
+  // within max_objects depends on the clean-up, so the cap is applied there.
+  const int band_top = y0;
+  const int band_bottom = y1;
+  std::int32_t placed = 0;
+  for (std::int32_t k = 0; k < n_roots; ++k) {
+    const std::int32_t r = roots[k];
+    RootStats& s = stats[r];
+    if (parent[r] != r || s.area < kNoiseAreaPx) {
+      s.next = -1;  // merged into another root (its runs follow that root), or noise
+      continue;
     }
-    Component& c = components_[component_of_[r]];
-    const PixelRun& run = raw_runs_[r];
-    c.x0 = std::min(c.x0, run.x_begin);
-    c.x1 = std::max(c.x1, run.x_end);
-    c.y1 = std::max(c.y1, run.y + 1);
-    c.raw_area_px += run.x_end - run.x_begin;
-    if (c.last_row == run.y) c.multi_run_rows = true;
-    c.last_row = run.y;
-    ++c.run_count;
+    SegmentHandoff::Component& h = out.components_[out.component_count_++];
+    h.x0 = s.x0;
+    h.y0 = runs[r].y;
+    h.x1 = s.x1;
+    h.y1 = s.last_row + 1;
+    h.run_begin = static_cast<std::uint32_t>(placed);
+    h.run_count = static_cast<std::uint32_t>(s.run_count);
+    h.raw_area_px = s.area;
+    h.touches_edge = h.x0 <= 0 || h.x1 >= w || h.y0 <= band_top || h.y1 >= band_bottom;
+    h.multi_run_rows = s.multi_run_rows;
+    s.next = placed;
+    placed += s.run_count;
   }
-  std::int32_t offset = 0;
-  for (std::size_t k = 0; k < component_count_; ++k) {
-    components_[k].run_offset = offset;
-    offset += components_[k].run_count;
-    components_[k].run_count = 0;
+  PixelRun* dst = out.runs_.data();
+  for (std::int32_t i = 0; i < n; ++i) {
+    const std::int32_t r = parent[parent[i]];  // parent[i] < i is final already, or i is a root
+    parent[i] = r;
+    const std::int32_t at = stats[r].next;
+    if (at >= 0) {
+      dst[at] = runs[i];
+      stats[r].next = at + 1;
+    }
   }
-  for (std::size_t r = 0; r < n; ++r) {
-    Component& c = components_[component_of_[r]];
-    order_[static_cast<std::size_t>(c.run_offset + c.run_count++)] = static_cast<std::int32_t>(r);
-  }
+  out.run_count_ = static_cast<std::size_t>(placed);
 }
 
 // Moves the object's edge to where its difference to the background crosses edge_fraction of
@@ -303,27 +344,30 @@ const PixelRun* Segmenter::refineEdgeFor(const SegmentHandoff::Component& c, con
     else if constexpr (P == Polarity::bright) return f - b;
     else return f > b ? f - b : b - f;
   };
+  // Every sample is a detected pixel, so its difference lies in (threshold, 65535]: it fits the
+  // 16-bit block of the exact selection (detail/SmallSelect.hpp), which gives the value
+  // std::nth_element would.
   // The object's level: the median of its differences over a subsample of about 48 pixels,
   // which for a compact object lies on the body's plateau, not on its blurred rim (48 samples
   // of a body with 15 % texture and noise give the level to about 3 %).
   const auto area = static_cast<std::size_t>(c.raw_area_px);
   const std::size_t stride = std::max<std::size_t>(1, area / 49);
-  std::size_t m = 0, seen = 0;
+  // Every stride-th pixel of the runs taken in order: j is the next one's offset from the start
+  // of the current run (the pixels before it so far, plus j, are a multiple of stride).
+  std::size_t m = 0, j = 0;
   for (std::size_t k = 0; k < comp_run_count && m < median_scratch_.size(); ++k) {
     const PixelRun& r = comp_runs[k];
     const std::uint16_t* fr = frame.row(r.y);
     const std::uint16_t* br = background.row(r.y);
     const auto len = static_cast<std::size_t>(r.x_end - r.x_begin);
-    // sample positions seen + j with (seen + j) % stride == 0
-    std::size_t j = (stride - seen % stride) % stride;
     for (; j < len && m < median_scratch_.size(); j += stride)
-      median_scratch_[m++] = diff(fr, br, r.x_begin + static_cast<int>(j));
-    seen += len;
+      median_scratch_[m++] = static_cast<std::uint16_t>(diff(fr, br, r.x_begin + static_cast<int>(j)));
+    j -= len;  // j >= len here unless the block is full, which ends the loop
   }
   if (m == 0) return comp_runs;
-  auto mid = median_scratch_.begin() + static_cast<long>(m / 2);
-  std::nth_element(median_scratch_.begin(), mid, median_scratch_.begin() + static_cast<long>(m));
-  const int level = std::max(threshold, static_cast<int>(config_.edge_fraction * *mid));
+  std::fill(median_scratch_.begin() + static_cast<long>(m), median_scratch_.end(), std::uint16_t{65535});
+  const int median = select_kernel_(median_scratch_.data(), static_cast<int>(m), static_cast<int>(m / 2));
+  const int level = std::max(threshold, static_cast<int>(config_.edge_fraction * median));
   if (level <= threshold || level > 65535) return comp_runs;
   // Move each run's ends inwards to the first pixel beyond `level`: only the rim is read. Pixels
   // inside a run that dip below the level stay (they would be filled as holes anyway), so runs
@@ -349,7 +393,7 @@ bool Segmenter::cleanUp(const SegmentHandoff::Component& c, const PixelRun* comp
   out.run_begin = static_cast<std::uint32_t>(final_run_count_);
   out.run_count = 0;
   auto emit = [&](int y, int xb, int xe) {
-    moments.addRun(y, xb, xe);
+    moments.addRun(odd_square_sums_.data(), y, xb, xe);
     if (final_run_count_ < final_runs_.size()) {
       final_runs_[final_run_count_++] = PixelRun{y, xb, xe};
       ++out.run_count;
@@ -579,34 +623,6 @@ void Segmenter::cleanUpOneWord(int bw, int bh, bool need_fill) noexcept {
   for (int k = 0; k < r; ++k) morph(false);
 }
 
-void Segmenter::prepareComponents(const ImageView16& frame, const ImageView16& /*background*/, int /*threshold*/,
-                                  SegmentHandoff& out) noexcept {
-  const int frame_width = frame.width;
-  const int frame_height = frame.height;
-  const int band_top = std::min(band_begin_, frame_height);
-  const int band_bottom = std::min(band_end_, frame_height);
-  // Every component big enough to be kept, with its runs gathered: which of them finish()
-  // keeps within max_objects depends on the clean-up, so the cap is applied there.
-  for (std::size_t k = 0; k < component_count_; ++k) {
-    const Component& c = components_[k];
-    if (c.raw_area_px < kNoiseAreaPx) continue;
-    SegmentHandoff::Component& h = out.components_[out.component_count_++];
-    h.x0 = c.x0;
-    h.y0 = c.y0;
-    h.x1 = c.x1;
-    h.y1 = c.y1;
-    h.run_begin = static_cast<std::uint32_t>(out.run_count_);
-    h.run_count = static_cast<std::uint32_t>(c.run_count);
-    h.raw_area_px = c.raw_area_px;
-    h.touches_edge = c.x0 <= 0 || c.x1 >= frame_width || c.y0 <= band_top || c.y1 >= band_bottom;
-    h.multi_run_rows = c.multi_run_rows;
-    PixelRun* dst = out.runs_.data() + out.run_count_;
-    for (std::int32_t r = 0; r < c.run_count; ++r)
-      dst[r] = raw_runs_[static_cast<std::size_t>(order_[static_cast<std::size_t>(c.run_offset + r)])];
-    out.run_count_ += static_cast<std::size_t>(c.run_count);
-  }
-}
-
 std::span<const DetectedObject> Segmenter::finish(const SegmentHandoff& in, const ImageView16& frame,
                                                   const ImageView16& background) noexcept {
   object_count_ = 0;
@@ -653,8 +669,6 @@ std::span<const DetectedObject> Segmenter::finish(const SegmentHandoff& in, cons
 
 void Segmenter::prepare(const ImageView16& frame, const ImageView16& background, double threshold_grey,
                         SegmentHandoff& out) noexcept {
-  raw_run_count_ = 0;
-  component_count_ = 0;
   out.component_count_ = 0;
   out.run_count_ = 0;
   out.valid_ = false;
@@ -665,9 +679,7 @@ void Segmenter::prepare(const ImageView16& frame, const ImageView16& background,
   out.valid_ = true;
   const int t = static_cast<int>(std::floor(threshold_grey));
   out.threshold_ = t;
-  thresholdRows(frame, background, t);
-  labelRuns();
-  prepareComponents(frame, background, t, out);
+  labelBand(frame, background, t, out);
 }
 
 std::span<const DetectedObject> Segmenter::segment(const ImageView16& frame, const ImageView16& background,

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "TestScenes.hpp"
+#include "detail/SmallSelect.hpp"
 #include "detail/ThresholdBits.hpp"
 
 namespace parachute::pipeline {
@@ -290,6 +291,105 @@ TEST(SegmenterReference, AlsoWithClosingWithoutEdgeRefinementAndForEachPolarity)
 
 TEST(SegmenterReference, RowWidthsThatAreNotAMultipleOf64) {
   for (int w : {61, 64, 127, 130, 333}) runComparison(SegmentationConfig{}, 3, 20 + static_cast<std::uint32_t>(w), w, 40);
+}
+
+// A random 0/1 mask as a frame (dark object pixels on a flat background): rows of every kind the
+// labelling branches on: scattered pixels (diagonal contacts), runs that start or end on both
+// sides of a 64-px word boundary or at the row's ends, full rows, empty rows.
+cv::Mat drawMask(int w, int h, std::mt19937& rng) {
+  cv::Mat f(h, w, CV_16U, cv::Scalar(test::kChannelGrey));
+  std::vector<int> edges{0, 1, 2, w - 2, w - 1, w};
+  for (int b = 64; b < w; b += 64)
+    for (int d = -2; d <= 2; ++d) edges.push_back(b + d);
+  auto put = [&](int y, int x0, int x1) {
+    for (int x = std::max(0, x0); x < std::min(w, x1); ++x) f.at<std::uint16_t>(y, x) = test::kCellGrey;
+  };
+  for (int y = 0; y < h; ++y) {
+    switch (rng() % 6) {
+      case 0: break;  // empty
+      case 1: put(y, 0, w); break;
+      case 2: {  // scattered pixels and short runs
+        const unsigned p = 2 + rng() % 6;
+        for (int x = 0; x < w; ++x)
+          if (rng() % 10 < p) put(y, x, x + 1);
+        break;
+      }
+      default: {  // a few runs with their ends at word boundaries and row ends
+        const int k = 1 + static_cast<int>(rng() % 5);
+        for (int i = 0; i < k; ++i) {
+          int a = edges[rng() % edges.size()], b = edges[rng() % edges.size()];
+          if (rng() % 3 == 0) b = a + 1 + static_cast<int>(rng() % 3);
+          put(y, std::min(a, b), std::max(a, b));
+        }
+      }
+    }
+  }
+  return f;
+}
+
+TEST(SegmenterReference, LabelsRandomMasksLikeAFloodFillAtWordBoundariesAndBandEdges) {
+  // No edge placement and no opening: the objects are the labelled components themselves (only
+  // those under 3 px left out as noise), their runs the detected runs.
+  int compared = 0;
+  for (bool fill : {false, true}) {  // filling also checks the rows-with-several-runs flag
+    SegmentationConfig c;
+    c.edge_fraction = 0.0;
+    c.opening_radius_px = 0;
+    c.fill_holes = fill;
+    c.min_area_um2 = 0.0;
+    c.max_area_um2 = 1e9;
+    c.max_objects = 1024;
+    std::mt19937 rng(fill ? 11 : 7);
+    for (int w : {63, 64, 65, 128, 130, 200, 333}) {
+      const int h = 24;
+      const cv::Mat bg(h, w, CV_16U, cv::Scalar(test::kChannelGrey));
+      Segmenter seg(c, 0.325, 7.0, w, h);
+      for (auto [b0, b1] : {std::pair{0, h}, std::pair{3, h - 2}, std::pair{5, 6}, std::pair{0, 1}, std::pair{h - 1, h}}) {
+        seg.setBand(b0, b1);
+        for (int k = 0; k < 12; ++k) {
+          const cv::Mat f = drawMask(w, h, rng);
+          const auto objects = seg.segment(view(f), view(bg), 100.0);
+          const auto ref = referenceSegment(view(f), view(bg), 100.0, c, 0.325, b0, b1);
+          ASSERT_NO_FATAL_FAILURE(expectSame(ref, objects, seg.runs(), k)) << "width " << w << " band " << b0 << "-" << b1;
+          compared += static_cast<int>(ref.size());
+        }
+      }
+    }
+  }
+  EXPECT_GT(compared, 3000);
+}
+
+TEST(SmallSelect, EveryVersionGivesTheValueOfNthElement) {
+  std::mt19937 rng(5);
+  const detail::KthSmallestFn avx2 = detail::kthSmallestAvx2();
+  std::vector<detail::KthSmallestFn> versions{&detail::kthSmallestPortable, detail::kthSmallestKernel()};
+  if (avx2 != nullptr) versions.push_back(avx2);
+  std::array<std::uint16_t, detail::kSelectBlock> block{};
+  int checked = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int n = 1 + trial % detail::kSelectBlock;
+    const int kind = trial % 5;  // wide range, narrow range (ties), extremes, all equal, near 2^15
+    for (int i = 0; i < n; ++i) {
+      const unsigned v = kind == 0 ? rng() % 65536
+                       : kind == 1 ? 1000 + rng() % 8
+                       : kind == 2 ? (rng() % 2 ? 65535u : rng() % 2)
+                       : kind == 3 ? 777u
+                                   : 32766 + rng() % 4;
+      block[static_cast<std::size_t>(i)] = static_cast<std::uint16_t>(v);
+    }
+    std::fill(block.begin() + n, block.end(), std::uint16_t{65535});
+    std::vector<std::uint16_t> sorted(block.begin(), block.begin() + n);
+    std::sort(sorted.begin(), sorted.end());
+    for (int k = 0; k < n; ++k)
+      for (const auto f : versions) {
+        ASSERT_EQ(f(block.data(), n, k), sorted[static_cast<std::size_t>(k)]) << "n " << n << " k " << k << " kind " << kind;
+        ++checked;
+      }
+  }
+  EXPECT_GT(checked, 100000);
+#if defined(__x86_64__) && defined(__AVX2__)
+  EXPECT_NE(avx2, nullptr);
+#endif
 }
 
 TEST(ThresholdBits, EveryInstructionSetGivesThePortableBits) {

@@ -138,11 +138,9 @@ class Segmenter {
   const SegmentationConfig& config() const noexcept { return config_; }
 
  private:
-  struct Component;
-  void thresholdRows(const ImageView16& frame, const ImageView16& background, int threshold) noexcept;
-  void labelRuns() noexcept;
-  void prepareComponents(const ImageView16& frame, const ImageView16& background, int threshold,
-                         SegmentHandoff& out) noexcept;
+  // prepare(): threshold pass, runs and labelling in one sweep; fills `out`.
+  void labelBand(const ImageView16& frame, const ImageView16& background, int threshold,
+                 SegmentHandoff& out) noexcept;
   // Edge placement of one component's runs: returns the runs to use (`runs` itself when they
   // stay, else refined_runs_) and their count in `count`.
   const PixelRun* refineEdge(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t& count,
@@ -168,34 +166,36 @@ class Segmenter {
   // The row kernel (detail/ThresholdBits.hpp) for the configured polarity and this CPU.
   using RowKernel = void (*)(const std::uint16_t*, const std::uint16_t*, std::uint64_t*, int, std::uint16_t) noexcept;
   RowKernel row_kernel_ = nullptr;
-  std::vector<std::uint64_t> row_bits_;    // one row's object bits, ceil(max_width / 64) words
-  std::vector<PixelRun> raw_runs_;
-  std::size_t raw_run_count_ = 0;
-  std::vector<std::int32_t> parent_;       // union-find over raw runs
-  std::vector<std::int32_t> component_of_; // raw run -> component index
-  std::vector<std::int32_t> order_;        // raw run indices grouped by component
-  struct Component {
-    int x0, y0, x1, y1;
-    std::int32_t run_offset;
+  std::vector<std::uint64_t> row_bits_;    // one row's object bits, ceil(max_width / 64) words + a sentinel
+  std::vector<std::int64_t> odd_square_sums_;  // [x] = sum over i < x of (2 i + 1)^2, x in [0, max_width]
+  std::vector<PixelRun> raw_runs_;          // the band's runs in raster order
+  std::vector<std::int32_t> parent_;       // union-find over raw runs; a root is its component's first run
+  // A component's statistics, at its root's index (valid while it is a root).
+  struct RootStats {
+    int x0, x1;             // columns [x0, x1) of its runs
+    int last_row;           // its lowest row so far
+    std::int32_t area;      // pixels
     std::int32_t run_count;
-    double raw_area_px;
-    bool touches_edge;
-    bool multi_run_rows;
-    int last_row;
+    std::int32_t next;      // at the end: where its next run goes in the hand-off (-1: dropped)
+    bool multi_run_rows;    // some row has more than one of its runs
   };
-  std::vector<Component> components_;
-  std::size_t component_count_ = 0;
+  std::vector<RootStats> root_stats_;
+  std::vector<std::int32_t> roots_;        // run indices that started a component, ascending
   std::vector<DetectedObject> objects_;
   std::size_t object_count_ = 0;
   std::vector<PixelRun> refined_runs_;     // finish(): scratch of refineEdge
-  std::vector<std::int32_t> median_scratch_;  // finish(): sampled differences (edge level)
+  // finish(): sampled differences (edge level), a block of detail::kSelectBlock, padded with 65535.
+  std::vector<std::uint16_t> median_scratch_;
+  using SelectKernel = std::uint16_t (*)(const std::uint16_t*, int, int) noexcept;
+  SelectKernel select_kernel_ = nullptr;  // detail/SmallSelect.hpp, for this CPU
   std::vector<PixelRun> final_runs_;
   std::size_t final_run_count_ = 0;
   // Bit-mask scratch of one component: rows x words (64 px per word).
   std::vector<std::uint64_t> bits_, bits_tmp_, bits_reach_;
   SegmentHandoff handoff_;                 // segment()'s own, between its two halves
-  // State of prepare() (row_bits_ to components_, the band) and of finish() (counters_,
-  // objects_, refined_runs_, median_scratch_, final_runs_, the bit masks) is disjoint.
+  // State of prepare() (row_bits_, raw_runs_ to roots_, the band) and of finish() (counters_,
+  // objects_, refined_runs_, median_scratch_, final_runs_, the bit masks) is disjoint; the
+  // kernels and odd_square_sums_ are set at construction and only read after.
 };
 
 }  // namespace parachute::pipeline
