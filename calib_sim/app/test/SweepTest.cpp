@@ -130,12 +130,27 @@ TEST(Sweep, SecondRunSkipsFinishedCases) {
   fs::remove_all(d);
 }
 
+// The tiny sweep (200 steps: every case ends unsteady), its first pieces run into a fresh folder.
+struct TinySweep {
+  fs::path dir;
+  SweepPlan plan;
+  SweepOptions options;
+  int first_ran = 0;
+};
+
+TinySweep tinySweepAfterFirstPieces(const std::string& name) {
+  TinySweep t{freshDir(name), loadSweep(kData / "tiny_sweep.toml"), SweepOptions{}, 0};
+  t.options.snapshots = false;
+  t.first_ran = runSweep(t.plan, t.dir, t.options).ran;
+  return t;
+}
+
 TEST(Sweep, ExtendingRunsUnsteadyCasesAgainFromTheirOwnFinalShapeAndKeepsTheEarlierRun) {
-  const fs::path d = freshDir("extend");
-  const SweepPlan p = loadSweep(kData / "tiny_sweep.toml");  // 200 steps: every case ends unsteady
-  SweepOptions o;
-  o.snapshots = false;
-  ASSERT_EQ(runSweep(p, d, o).ran, 2);
+  TinySweep t = tinySweepAfterFirstPieces("extend");
+  ASSERT_EQ(t.first_ran, 2);
+  const fs::path& d = t.dir;
+  const SweepPlan& p = t.plan;
+  SweepOptions& o = t.options;
   const auto first = nlohmann::json::parse(std::ifstream(d / "case-0000" / "summary.json"));
   ASSERT_EQ(first.at("status"), "unsteady");
   o.extend_unsteady = true;
@@ -158,11 +173,11 @@ TEST(Sweep, ExtendingRunsUnsteadyCasesAgainFromTheirOwnFinalShapeAndKeepsTheEarl
 }
 
 TEST(Sweep, ExtendsACaseThatTheOlderCriterionCalledSteadyAndKeepsOneThatTodaysCriterionDid) {
-  const fs::path d = freshDir("extend_old_steady");
-  const SweepPlan p = loadSweep(kData / "tiny_sweep.toml");
-  SweepOptions o;
-  o.snapshots = false;
-  ASSERT_EQ(runSweep(p, d, o).ran, 2);
+  TinySweep t = tinySweepAfterFirstPieces("extend_old_steady");
+  ASSERT_EQ(t.first_ran, 2);
+  const fs::path& d = t.dir;
+  const SweepPlan& p = t.plan;
+  SweepOptions& o = t.options;
   // Pretend case 0 was steady under the older criterion (no steady_observables), case 1 under today's.
   auto old = readJson(d / "case-0000" / "summary.json");
   old["status"] = "steady";
@@ -187,11 +202,11 @@ TEST(Sweep, ExtendsACaseThatTheOlderCriterionCalledSteadyAndKeepsOneThatTodaysCr
 }
 
 TEST(Sweep, AnInterruptedExtensionIsContinuedFromTheLastFinishedPieceNotRestartedFromRest) {
-  const fs::path d = freshDir("extend_interrupted");
-  const SweepPlan p = loadSweep(kData / "tiny_sweep.toml");  // 200 steps: every case ends unsteady
-  SweepOptions o;
-  o.snapshots = false;
-  ASSERT_EQ(runSweep(p, d, o).ran, 2);
+  TinySweep t = tinySweepAfterFirstPieces("extend_interrupted");
+  ASSERT_EQ(t.first_ran, 2);
+  const fs::path& d = t.dir;
+  const SweepPlan& p = t.plan;
+  SweepOptions& o = t.options;
   const auto first = readJson(d / "case-0000" / "summary.json");
   // What an extension does before it runs, then killed: the piece moved aside, nothing new yet.
   const fs::path c0 = d / "case-0000";
