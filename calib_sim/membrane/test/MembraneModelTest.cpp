@@ -255,19 +255,24 @@ TEST(MembraneModelGradient, DihedralBendingForcesAreMinusTheEnergyGradient) {
   }
 }
 
+// Two triangles sharing the edge (0, 1), the second folded by `theta` about it (0: flat, the
+// reference shape); its wing node 3 sits at x = wing_x.
+TriangleMesh foldedHinge(double theta, double wing_x) {
+  TriangleMesh m;
+  m.x = {0.0, 1.0, 0.5, wing_x};
+  m.y = {0.0, 0.0, 0.8, -0.8 * std::cos(theta)};
+  m.z = {0.0, 0.0, 0.0, 0.8 * std::sin(theta)};
+  m.triangles = {{0, 1, 2}, {1, 0, 3}};
+  return m;
+}
+
 TEST(MembraneModelBending, HalfAngleTangentEnergyGrowsWithoutBoundAsAnEdgeFoldsFlat) {
   // Two triangles of a square folded about their shared edge: the Kantor-Nelson energy tends
   // to 2 kd, the tan^2 form (quadratic beyond 120 degrees) keeps growing; both agree for small
   // angles, and the tan^2 form is continuous at its switch.
   const auto energyAt = [](BendingScheme scheme, double theta) {
-    TriangleMesh m;
-    m.x = {0.0, 1.0, 0.5, 0.5};
-    m.y = {0.0, 0.0, 0.8, -0.8 * std::cos(theta)};
-    m.z = {0.0, 0.0, 0.0, 0.8 * std::sin(theta)};
-    m.triangles = {{0, 1, 2}, {1, 0, 3}};
-    TriangleMesh flat = m;
-    flat.y[3] = -0.8;
-    flat.z[3] = 0.0;
+    const TriangleMesh m = foldedHinge(theta, 0.5);
+    const TriangleMesh flat = foldedHinge(0.0, 0.5);
     MembraneParameters p;
     p.bending_modulus = 1.0;
     p.bending_scheme = scheme;
@@ -290,14 +295,8 @@ TEST(MembraneModelGradient, DihedralHingeForceIsMinusTheEnergyGradientAtEveryFol
   // difference of the energy at convex and concave angles on both sides of the switch.
   for (BendingScheme scheme : {BendingScheme::dihedral, BendingScheme::dihedral_tan}) {
     for (double theta : {-3.0, -2.3, -1.2, -0.2, 0.04, 0.7, 1.9, 2.05, 2.15, 2.8, 3.05}) {
-      TriangleMesh m;
-      m.x = {0.0, 1.0, 0.5, 0.45};
-      m.y = {0.0, 0.0, 0.8, -0.8 * std::cos(theta)};
-      m.z = {0.0, 0.0, 0.0, 0.8 * std::sin(theta)};
-      m.triangles = {{0, 1, 2}, {1, 0, 3}};
-      TriangleMesh flat = m;
-      flat.y[3] = -0.8;
-      flat.z[3] = 0.0;
+      TriangleMesh m = foldedHinge(theta, 0.45);
+      const TriangleMesh flat = foldedHinge(0.0, 0.45);
       MembraneParameters p;
       p.shear_modulus = 1e-12;
       p.area_dilation_ratio = 0.0;
