@@ -21,17 +21,19 @@
 #include <ctime>
 #include <limits>
 #include <numbers>
+#include <tuple>
 
 namespace parachute::simapp {
 namespace {
 
 namespace fs = std::filesystem;
 
-/// Why a time loop ends now, or nullptr to go on: steady, or one of the run's limits.
-const char* stopReason(const SteadyStateDetector& detector, const CaseConfig& c, std::int64_t step,
+/// Why a time loop ends now, or nullptr to go on: steady, or one of the run's limits. `transits`,
+/// `step` and `wall_s` count from the piece's start (a resumed piece adds its earlier part).
+const char* stopReason(const SteadyStateDetector& detector, const CaseConfig& c, double transits, std::int64_t step,
                        double wall_s) {
   if (detector.steady()) return "steady";
-  if (detector.periods() >= c.run.max_transits) return "max_transits";
+  if (transits >= c.run.max_transits) return "max_transits";
   if (c.run.max_steps > 0 && step >= c.run.max_steps) return "max_steps";
   if (wall_s >= c.run.max_wall_seconds) return "max_wall_seconds";
   return nullptr;
@@ -188,6 +190,22 @@ double emptyDuctMeanVelocity(const CaseSetup& s, double body_force, long* steps_
   return f.meanVelocityX();
 }
 
+// The membrane's node positions as final_shape.json and progress_shape.json hold them: x
+// relative to the centroid, y and z absolute, lattice units; what a later run starts from.
+nlohmann::json shapeRecord(const CaseConfig& c, const coupling::CoupledSolver& solver, bool steady) {
+  const auto cen = solver.centroid();
+  const auto X = solver.nodeX();
+  std::vector<double> xr(X.begin(), X.end());
+  for (double& v : xr) v -= cen[0];
+  const auto Y = solver.nodeY();
+  const auto Z = solver.nodeZ();
+  return {{"case", c.name}, {"resolution", c.resolution}, {"mesh_nodes", c.mesh_nodes},
+          {"size_confinement", c.confinement}, {"capillary_number", c.capillary_number},
+          {"steady", steady}, {"x_rel", xr},
+          {"y", std::vector<double>(Y.begin(), Y.end())},
+          {"z", std::vector<double>(Z.begin(), Z.end())}};
+}
+
 // ---------------------------------------------------------------------------------------------
 nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOptions& o) {
   const CaseConfig& c = s.config;
@@ -284,8 +302,23 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
   // Steady when both views' Ta and eps and U_cell hold (kDuctSteadyObservables): the surface node
   // is the two views' mean, so each must be steady, not only the x-y Ta. Ta's change is absolute
   // (it passes near 0 for a parachute as wide as it is long), eps's and U_cell's relative.
-  SteadyStateDetector detector(kDuctSteadyObservables.size(), c.run.steady_tolerance, c.run.min_transits,
+  // A resumed piece counts its limits from the piece's start, but waits a few transits after
+  // the fluid's restart before it may be called steady (CaseRunner.hpp, RunOptions::resume).
+  const RunOptions::ResumePoint& before = o.resume;
+  const double min_transits =
+      before.active ? std::max(c.run.min_transits - before.transits, std::min(c.run.min_transits, kResumeSettleTransits))
+                    : c.run.min_transits;
+  SteadyStateDetector detector(kDuctSteadyObservables.size(), c.run.steady_tolerance, min_transits,
                                {true, true, false, false, false});
+  const auto piece = [&](double transits, std::int64_t steps, double wall_s) {
+    return std::tuple<double, std::int64_t, double>{before.transits + transits, before.steps + steps,
+                                                    before.wall_seconds + wall_s};
+  };
+  double next_progress = o.progress_every_transits;
+  nlohmann::json resumed = before.resumed;  // this piece's interruptions, this one included
+  if (before.active) {
+    resumed.push_back({{"transits", before.transits}, {"steps", before.steps}, {"wall_seconds", before.wall_seconds}});
+  }
   // The camera looks along z; a cell rotated a quarter turn about the channel axis would show it
   // the (x, z) projection. Both are recorded: a shape with only two mirror planes looks different
   // from the two sides, and the daemon cannot tell which side it sees.
@@ -392,13 +425,26 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
                  fmt("  dp/dp0 %.4f", control.force / body_force) +
                  fmt("  residual %.2e  drift %+.2e  %.1f s", detector.residual(), h.volume_drift, wall));
     }
-    if (const char* why = stopReason(detector, c, step, wall)) {
+    const auto [piece_transits, piece_steps, piece_wall] = piece(detector.periods(), step, wall);
+    if (o.progress_every_transits > 0.0 && detector.periods() >= next_progress) {
+      next_progress = detector.periods() + o.progress_every_transits;
+      nlohmann::json progress = shapeRecord(c, solver, detector.steady());
+      progress["transits"] = piece_transits;
+      progress["steps"] = piece_steps;
+      progress["wall_seconds"] = piece_wall;
+      progress["resumed"] = resumed;
+      progress["parameters"] = toJson(c);
+      progress["written_utc"] = surface::utcTimestampNow();
+      writeJsonAtomically(out / kProgressShapeFile, progress);
+    }
+    if (const char* why = stopReason(detector, c, piece_transits, piece_steps, piece_wall)) {
       stop_reason = why;
       break;
     }
   }
   const double wall = secondsSince(t0);
   const std::int64_t steps = solver.steps();
+  const auto [total_transits, total_steps, total_wall] = piece(detector.periods(), steps, wall);
   snapshot(out, solver, dx_um, o, "final");
   saveSeries();
 
@@ -430,11 +476,12 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
     summary["steady_observables"] = names;
     summary["residuals"] = per;
   }
-  summary["transits"] = detector.periods();
-  summary["steps"] = steps;
+  summary["transits"] = total_transits;
+  summary["steps"] = total_steps;
   summary["sample_interval_steps"] = interval;
-  summary["wall_seconds"] = wall;
-  summary["mlups"] = lbm::FluidSolver::mlups(solver.fluid().fluidNodes(), steps, wall);
+  summary["wall_seconds"] = total_wall;
+  summary["mlups"] = lbm::FluidSolver::mlups(solver.fluid().fluidNodes(), steps, wall);  // this part's own
+  if (before.active) summary["resumed"] = resumed;
   summary["threads"] = o.threads;
   summary["volume_drift"] = solver.health().volume_drift;
   {
@@ -456,19 +503,9 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
                            {"correction", correction}, {"steps", calib_steps}};
   summary["silhouette_xy_over_h"] = meter.outline(xu.data(), yu.data(), n, tri, ntri);
   summary["initial_state"] = initial_state;
-  {
-    const auto X = solver.nodeX();
-    std::vector<double> xr(X.begin(), X.end());
-    for (double& v : xr) v -= cen[0];
-    const auto Y = solver.nodeY();
-    const auto Z = solver.nodeZ();
-    writeJsonAtomically(out / "final_shape.json",
-                        {{"case", c.name}, {"resolution", c.resolution}, {"mesh_nodes", c.mesh_nodes},
-                         {"size_confinement", c.confinement}, {"capillary_number", c.capillary_number},
-                         {"steady", detector.steady()}, {"x_rel", xr},
-                         {"y", std::vector<double>(Y.begin(), Y.end())},
-                         {"z", std::vector<double>(Z.begin(), Z.end())}});
-  }
+  writeJsonAtomically(out / "final_shape.json", shapeRecord(c, solver, detector.steady()));
+  std::error_code no_progress;
+  fs::remove(out / kProgressShapeFile, no_progress);  // the final shape supersedes it
   summary["finished_utc"] = surface::utcTimestampNow();
   return summary;
 }
@@ -545,7 +582,7 @@ nlohmann::json runCapsuleShear(const CaseSetup& s, const fs::path& out, const Ru
       say(o, fmt("step %.0f  strain %.2f  D %.4f  residual %.2e  %.1f s", static_cast<double>(step),
                  step / strain_steps, shape.taylor_deformation, detector.residual(), wall));
     }
-    if (const char* why = stopReason(detector, c, step, wall)) {
+    if (const char* why = stopReason(detector, c, detector.periods(), step, wall)) {
       stop_reason = why;
       break;
     }
@@ -725,6 +762,21 @@ bool steadyUnderTheDuctCriterion(const nlohmann::json& summary) {
     if (!names[k].is_string() || names[k].get<std::string>() != kDuctSteadyObservables[k]) return false;
   }
   return true;
+}
+
+RunOptions::ResumePoint resumePointFrom(const fs::path& progress_file) {
+  RunOptions::ResumePoint r;
+  try {
+    const nlohmann::json p = readJson(progress_file);
+    r.transits = p.at("transits").get<double>();
+    r.steps = p.at("steps").get<std::int64_t>();
+    r.wall_seconds = p.at("wall_seconds").get<double>();
+    r.resumed = p.value("resumed", nlohmann::json::array());
+  } catch (const std::exception& e) {
+    throw CaseError("progress file '" + progress_file.string() + "' is unreadable or incomplete: " + e.what());
+  }
+  r.active = true;
+  return r;
 }
 
 nlohmann::json runCase(const CaseSetup& setup, const fs::path& out_dir, const RunOptions& options) {

@@ -104,8 +104,9 @@ std::string duration(double s) {
 // summary.json, run.log and final_shape.json to their "-K" names and not written new ones yet. Put
 // the latest piece back, so that the case is again a finished piece that --extend-unsteady
 // continues, instead of a case that starts again from rest (and later overwrites summary-K).
+// An extension that left a progress_shape.json is not put back: it goes on from there.
 void recoverInterruptedExtension(const fs::path& case_dir) {
-  if (fs::exists(case_dir / "summary.json")) return;
+  if (fs::exists(case_dir / "summary.json") || fs::exists(case_dir / kProgressShapeFile)) return;
   int k = 0;
   while (fs::exists(case_dir / ("summary-" + std::to_string(k + 1) + ".json"))) ++k;
   if (k == 0) return;
@@ -115,6 +116,20 @@ void recoverInterruptedExtension(const fs::path& case_dir) {
   std::error_code ec;
   fs::rename(case_dir / ("run-" + n + ".log"), case_dir / "run.log", ec);  // replaces the interrupted log
   fs::rename(case_dir / ("summary-" + n + ".json"), case_dir / "summary.json");  // last: marks it finished
+}
+
+// The earlier_runs list of a case whose piece k_run is `previous` (its summary.json): the
+// pieces before it, then a record of it.
+nlohmann::json earlierRunsThrough(const nlohmann::json& previous, std::size_t k_run) {
+  nlohmann::json earlier = previous.value("earlier_runs", nlohmann::json::array());
+  earlier.push_back({{"steps", previous.value("steps", 0)}, {"transits", previous.value("transits", 0.0)},
+                     {"taylor_deformation", previous.value("taylor_deformation", 0.0)},
+                     {"velocity_ratio", previous.value("velocity_ratio", 0.0)},
+                     {"residual", previous.value("residual", 0.0)},
+                     {"stop_reason", previous.value("stop_reason", std::string())},
+                     {"git_commit", previous.value("git_commit", std::string())},
+                     {"summary", "summary-" + std::to_string(k_run) + ".json"}});
+  return earlier;
 }
 
 // True if finished; throws if finished with other parameters.
@@ -368,32 +383,59 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     const bool extending = extend[static_cast<std::size_t>(c.index)];
     nlohmann::json earlier = nlohmann::json::array();
     double transits_before = 0.0;
+    const fs::path progress = case_dir / kProgressShapeFile;
+    RunOptions::ResumePoint resume;
     if (extending) {
+      std::error_code stale;
+      fs::remove(progress, stale);
       const nlohmann::json previous = readJson(case_dir / "summary.json");
-      earlier = previous.value("earlier_runs", nlohmann::json::array());
       transits_before = previous.value("transits_total", previous.value("transits", 0.0));
-      const std::size_t k_run = earlier.size() + 1;
-      nlohmann::json record = {{"steps", previous.value("steps", 0)}, {"transits", previous.value("transits", 0.0)},
-                               {"taylor_deformation", previous.value("taylor_deformation", 0.0)},
-                               {"velocity_ratio", previous.value("velocity_ratio", 0.0)},
-                               {"residual", previous.value("residual", 0.0)},
-                               {"stop_reason", previous.value("stop_reason", std::string())},
-                               {"git_commit", previous.value("git_commit", std::string())},
-                               {"summary", "summary-" + std::to_string(k_run) + ".json"}};
-      earlier.push_back(record);
+      const std::size_t k_run = previous.value("earlier_runs", nlohmann::json::array()).size() + 1;
+      earlier = earlierRunsThrough(previous, k_run);
       fs::rename(case_dir / "summary.json", case_dir / ("summary-" + std::to_string(k_run) + ".json"));
       std::error_code ec;
       fs::rename(case_dir / "run.log", case_dir / ("run-" + std::to_string(k_run) + ".log"), ec);
       const fs::path own = case_dir / ("final_shape-" + std::to_string(k_run) + ".json");
       fs::rename(case_dir / "final_shape.json", own);
       ++out.extended;
+    } else if (fs::exists(progress)) {
+      // Killed part-way (a first piece, or an extension): go on from the last progress shape.
+      nlohmann::json written;
+      try {
+        written = readJson(progress).value("parameters", nlohmann::json());
+      } catch (const std::exception& e) {
+        throw CaseError("sweep '" + plan.source + "': " + progress.string() + " is unreadable (" + e.what() +
+                        "); remove it to run the case again from rest");
+      }
+      if (written != toJson(plan.caseConfig(c))) {
+        throw CaseError("sweep '" + plan.source + "': " + progress.string() +
+                        " was written with other parameters than this sweep's; remove it to run the case from rest");
+      }
+      resume = resumePointFrom(progress);
+      std::size_t pieces = 0;
+      while (fs::exists(case_dir / ("summary-" + std::to_string(pieces + 1) + ".json"))) ++pieces;
+      if (pieces > 0) {  // an interrupted extension: its pieces so far, as the extension had them
+        const nlohmann::json previous = readJson(case_dir / ("summary-" + std::to_string(pieces) + ".json"));
+        transits_before = previous.value("transits_total", previous.value("transits", 0.0));
+        earlier = earlierRunsThrough(previous, pieces);
+      }
+      std::error_code none;
+      fs::rename(case_dir / "timeseries.h5",
+                 case_dir / ("timeseries-part-" + std::to_string(resume.resumed.size() + 1) + ".h5"), none);
+      ++out.resumed;
     }
-    std::ofstream log(case_dir / "run.log", std::ios::trunc);
+    std::ofstream log(case_dir / "run.log", resume.active ? std::ios::app : std::ios::trunc);
     RunOptions ro;
     ro.threads = o.threads;
     ro.snapshots = o.snapshots;
     ro.log = [&log](const std::string& line) { log << line << std::endl; };
-    if (extending) {
+    ro.progress_every_transits = o.progress_every_transits;
+    if (resume.active) {
+      ro.resume = resume;
+      ro.initial_shape = progress;
+      ro.initial_shape_label = "progress shape after " + number(resume.transits) + " transits of this piece (" +
+                               std::to_string(resume.steps) + " steps; the run was interrupted and resumes)";
+    } else if (extending) {
       ro.initial_shape = case_dir / ("final_shape-" + std::to_string(earlier.size()) + ".json");
       ro.initial_shape_label = "own final shape after " + number(transits_before) + " transits (run " +
                                std::to_string(earlier.size() + 1) + ")";
@@ -407,14 +449,15 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     }
     const auto t0 = std::chrono::steady_clock::now();
     char head[160];
-    std::snprintf(head, sizeof head, "%s (Ca %.4g, eps %.3g): started", c.folder.c_str(), c.capillary_number,
-                  c.confinement);
+    std::snprintf(head, sizeof head, "%s (Ca %.4g, eps %.3g): %s", c.folder.c_str(), c.capillary_number,
+                  c.confinement, resume.active ? ("resumed after " + number(resume.transits) + " transits").c_str()
+                                               : extending ? "extended" : "started");
     say(head);
     std::string result;
     try {
       const CaseSetup setup = makeSetup(plan.caseConfig(c));
       nlohmann::json s = runCase(setup, case_dir, ro);
-      if (extending) {
+      if (!earlier.empty()) {
         s["earlier_runs"] = earlier;
         s["transits_total"] = transits_before + s.value("transits", 0.0);
         writeJsonAtomically(case_dir / "summary.json", s);

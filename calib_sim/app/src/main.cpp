@@ -9,6 +9,7 @@
 #include <parachute/simapp/Sweep.hpp>
 
 #include <cstdio>
+#include <filesystem>
 #include <cstdlib>
 #include <iostream>
 #include <string>
@@ -92,6 +93,11 @@ int main(int argc, char** argv) {
   bool extend_unsteady = false;
   sweep->add_flag("--extend-unsteady", extend_unsteady,
                   "run the cases that ended unsteady again from their own final shape (another run's transits)");
+  double progress_every = SweepOptions{}.progress_every_transits;
+  sweep->add_option("--progress-every", progress_every,
+                    "write each case's progress_shape.json every this many transits, so that a killed sweep "
+                    "resumes its cases from there (0: never)")
+      ->check(CLI::NonNegativeNumber);
   std::vector<int> refine;
   sweep->add_option("--refine", refine,
                     "then run every steady case again at these finer resolutions (nodes across H, e.g. 28,32) "
@@ -178,7 +184,9 @@ int main(int argc, char** argv) {
           if (rank == 0) {
             for (const auto& c : plan.cases) {
               std::printf("%s  Ca %-8.4g eps %-6.3g %s\n", c.folder.c_str(), c.capillary_number, c.confinement,
-                          caseFinished(sweep_out, c) ? "finished" : "pending");
+                          caseFinished(sweep_out, c) ? "finished"
+                          : std::filesystem::exists(std::filesystem::path(sweep_out) / c.folder / kProgressShapeFile)
+                              ? "interrupted (resumes)" : "pending");
             }
           }
         } else {
@@ -190,10 +198,11 @@ int main(int argc, char** argv) {
           o.continuation = !no_continuation;
           o.extend_unsteady = extend_unsteady;
           o.refine_resolutions = refine;
+          o.progress_every_transits = progress_every;
           o.log = printLine;
           const SweepOutcome r = runSweep(plan, sweep_out, o);
           printLine("[sweep " + std::to_string(rank) + "/" + std::to_string(ranks) + "] done: ran " +
-                    std::to_string(r.ran) + " (" + std::to_string(r.diverged) + " diverged, " + std::to_string(r.extended) + " extended, " + std::to_string(r.refined) + " refinement runs), skipped " +
+                    std::to_string(r.ran) + " (" + std::to_string(r.diverged) + " diverged, " + std::to_string(r.extended) + " extended, " + std::to_string(r.resumed) + " resumed, " + std::to_string(r.refined) + " refinement runs), skipped " +
                     std::to_string(r.skipped) + " of " + std::to_string(r.total));
         }
       } catch (const std::exception& e) {

@@ -14,6 +14,12 @@ add_test(NAME parachute_sim.ReportsAMisspeltKeyWithASuggestion
 set_tests_properties(parachute_sim.ReportsAMisspeltKeyWithASuggestion PROPERTIES
                      PASS_REGULAR_EXPRESSION "unknown key 'membrane.lw' at line 7 \\(did you mean 'membrane.law'\\?\\)")
 
+# A sweep killed with SIGKILL part-way through a case goes on from the case's progress shape.
+add_test(NAME parachute_sim.AKilledSweepResumesItsCaseFromTheProgressShape
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume_test.sh $<TARGET_FILE:parachute_sim>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny_sweep.toml ${CMAKE_CURRENT_BINARY_DIR}/kill_resume)
+set_tests_properties(parachute_sim.AKilledSweepResumesItsCaseFromTheProgressShape PROPERTIES TIMEOUT 180)
+
 # Two ranks under mpirun share the tiny sweep (one size column each). We run as root in CI
 # containers, hence --allow-run-as-root.
 find_program(PARACHUTE_MPIRUN NAMES mpirun mpiexec)

@@ -225,6 +225,96 @@ TEST(Sweep, AnInterruptedExtensionIsContinuedFromTheLastFinishedPieceNotRestarte
   fs::remove_all(d);
 }
 
+// What a case killed part-way leaves: its progress shape (here the state at the end of its
+// first piece, with that piece's counts) and no summary.
+void leaveAsInterrupted(const fs::path& case_dir, const SweepPlan& p, const SweepCase& c) {
+  const auto s = readJson(case_dir / "summary.json");
+  auto shape = readJson(case_dir / "final_shape.json");
+  shape["transits"] = s.at("transits");
+  shape["steps"] = s.at("steps");
+  shape["wall_seconds"] = s.at("wall_seconds");
+  shape["parameters"] = toJson(p.caseConfig(c));
+  writeJsonAtomically(case_dir / kProgressShapeFile, shape);
+  fs::remove(case_dir / "summary.json");
+  fs::remove(case_dir / "final_shape.json");
+}
+
+TEST(Sweep, AKilledCaseGoesOnFromItsProgressShapeWithItsLimitsCountedFromThePiecesStart) {
+  TinySweep t = tinySweepAfterFirstPieces("progress_resume");
+  ASSERT_EQ(t.first_ran, 2);
+  const fs::path c0 = t.dir / "case-0000";
+  const auto first = readJson(c0 / "summary.json");
+  const std::string first_log = [&] {
+    std::ifstream in(c0 / "run.log");
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  ASSERT_FALSE(fs::exists(c0 / kProgressShapeFile)) << "a finished run removes its progress shape";
+  leaveAsInterrupted(c0, t.plan, t.plan.cases[0]);
+  const SweepOutcome again = runSweep(t.plan, t.dir, t.options);
+  EXPECT_EQ(again.ran, 1);
+  EXPECT_EQ(again.resumed, 1);
+  EXPECT_EQ(again.skipped, 1);
+  const auto now = readJson(c0 / "summary.json");
+  ASSERT_EQ(now.at("resumed").size(), 1u);
+  EXPECT_EQ(now["resumed"][0].at("steps"), first.at("steps"));
+  // The tiny sweep's run.max_steps (200) was already spent: the resumed part stops after one
+  // sample, and the summary counts the whole piece.
+  const auto before = first.at("steps").get<std::int64_t>();
+  EXPECT_GT(now.at("steps").get<std::int64_t>(), before);
+  EXPECT_LE(now.at("steps").get<std::int64_t>(), before + now.at("sample_interval_steps").get<std::int64_t>());
+  EXPECT_GE(now.at("transits").get<double>(), first.at("transits").get<double>());  // from its first sample on
+  EXPECT_GT(now.at("wall_seconds").get<double>(), first.at("wall_seconds").get<double>());
+  EXPECT_NE(now.at("initial_state").get<std::string>().find("resumes"), std::string::npos);
+  EXPECT_FALSE(fs::exists(c0 / kProgressShapeFile));
+  EXPECT_TRUE(fs::exists(c0 / "timeseries-part-1.h5"));
+  std::ifstream in(c0 / "run.log");
+  const std::string log(std::istreambuf_iterator<char>(in), {});
+  EXPECT_EQ(log.rfind(first_log, 0), 0u) << "run.log is continued, not replaced";
+  EXPECT_GT(log.size(), first_log.size());
+  fs::remove_all(t.dir);
+}
+
+TEST(Sweep, AProgressShapeFromOtherParametersIsAnErrorNamingTheFile) {
+  TinySweep t = tinySweepAfterFirstPieces("progress_mismatch");
+  ASSERT_EQ(t.first_ran, 2);
+  const fs::path c1 = t.dir / "case-0001";
+  leaveAsInterrupted(c1, t.plan, t.plan.cases[1]);
+  auto shape = readJson(c1 / kProgressShapeFile);
+  shape["parameters"]["capillary_number"] = 0.9;
+  writeJsonAtomically(c1 / kProgressShapeFile, shape);
+  try {
+    runSweep(t.plan, t.dir, t.options);
+    FAIL() << "resumed from another case's progress";
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find((c1 / kProgressShapeFile).string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("other parameters"), std::string::npos) << e.what();
+  }
+  fs::remove_all(t.dir);
+}
+
+TEST(Sweep, AnExtensionKilledPartWayGoesOnFromItsProgressShapeAndKeepsItsEarlierRuns) {
+  TinySweep t = tinySweepAfterFirstPieces("progress_extension");
+  ASSERT_EQ(t.first_ran, 2);
+  const fs::path c0 = t.dir / "case-0000";
+  const auto first = readJson(c0 / "summary.json");
+  t.options.extend_unsteady = true;
+  ASSERT_EQ(runSweep(t.plan, t.dir, t.options).extended, 2);
+  const auto second = readJson(c0 / "summary.json");
+  leaveAsInterrupted(c0, t.plan, t.plan.cases[0]);  // the extension (piece 2), killed
+  const SweepOutcome again = runSweep(t.plan, t.dir, t.options);
+  EXPECT_EQ(again.resumed, 1);
+  EXPECT_EQ(again.extended, 1);  // case 1, finished, is extended again
+  const auto now = readJson(c0 / "summary.json");
+  ASSERT_EQ(now.at("earlier_runs").size(), 1u);
+  EXPECT_EQ(now["earlier_runs"][0].at("steps"), first.at("steps"));
+  ASSERT_EQ(now.at("resumed").size(), 1u);
+  EXPECT_EQ(now["resumed"][0].at("steps"), second.at("steps"));
+  EXPECT_NEAR(now.at("transits_total").get<double>(),
+              first.at("transits").get<double>() + now.at("transits").get<double>(), 1e-9);
+  EXPECT_FALSE(fs::exists(c0 / "summary-2.json"));
+  fs::remove_all(t.dir);
+}
+
 TEST(RunCase, StartsFromAShapeOfAnotherResolutionAtTheSamePhysicalPlace) {
   const fs::path a = freshDir("seq_coarse");
   const fs::path b = freshDir("seq_fine");

@@ -45,7 +45,36 @@ struct RunOptions {
   /// disc. Recorded in summary.json as initial_state. CaseError for another mesh or confinement.
   std::filesystem::path initial_shape;
   std::string initial_shape_label;                   ///< e.g. "steady shape of case-0003"
+  /// rbc_duct: every this many transits, write out_dir/progress_shape.json (final_shape.json's
+  /// fields, plus the piece's transits, steps and wall seconds so far and the case's parameters),
+  /// so that a run killed part-way (a session's end) can go on from there. 0: never. Removed
+  /// once the run has written final_shape.json.
+  double progress_every_transits = 0.0;
+  /// rbc_duct: this run continues a piece that was interrupted after `transits` transits,
+  /// `steps` steps and `wall_seconds` (from its progress_shape.json, given as initial_shape): the
+  /// limits run.min_transits, run.max_transits, run.max_steps and run.max_wall_seconds count
+  /// from the piece's start, and summary.json's transits, steps and wall_seconds are the piece's
+  /// totals (mlups is this part's own), with each interruption listed under "resumed". The
+  /// resumed part still waits kResumeSettleTransits (or run.min_transits if smaller) before it
+  /// may call the run steady: the fluid starts from rest around the shape.
+  struct ResumePoint {
+    bool active = false;
+    double transits = 0.0;
+    std::int64_t steps = 0;
+    double wall_seconds = 0.0;
+    nlohmann::json resumed = nlohmann::json::array();  ///< earlier interruptions of this piece
+  } resume;
 };
+
+/// Transits a resumed piece runs before the steady test may end it (see RunOptions::resume).
+inline constexpr double kResumeSettleTransits = 3.0;
+
+/// rbc_duct: the progress file that RunOptions::progress_every_transits writes.
+inline constexpr const char* kProgressShapeFile = "progress_shape.json";
+
+/// Reads out_dir/progress_shape.json into a ResumePoint (and its "resumed" list). Throws
+/// CaseError naming the file if it is unreadable or lacks the fields.
+RunOptions::ResumePoint resumePointFrom(const std::filesystem::path& progress_file);
 
 /// rbc_duct: the observables that must all hold, over one transit, for a run to be steady, in
 /// summary.json's "steady_observables" order (x-y and x-z views' Ta and eps, then U_cell). Until

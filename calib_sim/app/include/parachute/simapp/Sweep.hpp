@@ -91,6 +91,12 @@ struct SweepOptions {
   /// files as a case; finished ones are skipped, so it resumes). Empty: none. The surface does
   /// not use them yet; simulator.md reports how Ta converges.
   std::vector<int> refine_resolutions;
+  /// Every case writes its progress_shape.json this often (transits; RunOptions), and a case
+  /// that was killed part-way goes on from its last one instead of starting again from rest:
+  /// same parameters required (CaseError otherwise), its limits count from the piece's start,
+  /// run.log is continued and the earlier time series kept as timeseries-part-<k>.h5. This
+  /// holds for an interrupted extension too. 0: no progress files (an interrupted case restarts).
+  double progress_every_transits = 2.0;
 };
 
 struct SweepOutcome {
@@ -99,6 +105,7 @@ struct SweepOutcome {
   int ran = 0;         ///< run by this rank
   int diverged = 0;    ///< of those, by this rank
   int extended = 0;    ///< of those, unsteady cases run again from their own final shape
+  int resumed = 0;     ///< of those, interrupted cases continued from their progress_shape.json
   int refined = 0;     ///< refinement runs (refine_resolutions) made by this rank
 };
 
