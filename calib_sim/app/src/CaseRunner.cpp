@@ -305,9 +305,10 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
   // A resumed piece counts its limits from the piece's start, but waits a few transits after
   // the fluid's restart before it may be called steady (CaseRunner.hpp, RunOptions::resume).
   const RunOptions::ResumePoint& before = o.resume;
+  const double travelled = o.earlier_transits + (before.active ? before.transits : 0.0);
   const double min_transits =
-      before.active ? std::max(c.run.min_transits - before.transits, std::min(c.run.min_transits, kResumeSettleTransits))
-                    : c.run.min_transits;
+      travelled > 0.0 ? std::max(c.run.min_transits - travelled, std::min(c.run.min_transits, kResumeSettleTransits))
+                      : c.run.min_transits;
   SteadyStateDetector detector(kDuctSteadyObservables.size(), c.run.steady_tolerance, min_transits,
                                {true, true, false, false, false});
   const auto piece = [&](double transits, std::int64_t steps, double wall_s) {
@@ -477,6 +478,7 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
     summary["residuals"] = per;
   }
   summary["transits"] = total_transits;
+  summary["min_transits_this_part"] = min_transits;  // run.min_transits less the transits travelled before
   summary["steps"] = total_steps;
   summary["sample_interval_steps"] = interval;
   summary["wall_seconds"] = total_wall;

@@ -430,6 +430,7 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     ro.snapshots = o.snapshots;
     ro.log = [&log](const std::string& line) { log << line << std::endl; };
     ro.progress_every_transits = o.progress_every_transits;
+    ro.earlier_transits = transits_before;
     if (resume.active) {
       ro.resume = resume;
       ro.initial_shape = progress;

@@ -274,6 +274,24 @@ TEST(Sweep, AKilledCaseGoesOnFromItsProgressShapeWithItsLimitsCountedFromThePiec
   fs::remove_all(t.dir);
 }
 
+TEST(Sweep, AnExtensionCountsTheTransitsAlreadyTravelledAgainstTheMinimumButStillLetsTheFluidSettle) {
+  const fs::path d = freshDir("extend_minimum");
+  const SweepPlan p = loadSweep(kData / "tiny_sweep.toml", {"run.min_transits=10"});
+  SweepOptions o;
+  o.snapshots = false;
+  ASSERT_EQ(runSweep(p, d, o).ran, 2);
+  const auto first = readJson(d / "case-0000" / "summary.json");
+  EXPECT_DOUBLE_EQ(first.at("min_transits_this_part").get<double>(), 10.0);
+  o.extend_unsteady = true;
+  ASSERT_EQ(runSweep(p, d, o).extended, 2);
+  const auto second = readJson(d / "case-0000" / "summary.json");
+  const double travelled = first.at("transits").get<double>();
+  ASSERT_GT(travelled, 0.0);
+  EXPECT_NEAR(second.at("min_transits_this_part").get<double>(), std::max(10.0 - travelled, kResumeSettleTransits),
+              1e-12);
+  fs::remove_all(d);
+}
+
 TEST(Sweep, AProgressShapeFromOtherParametersIsAnErrorNamingTheFile) {
   TinySweep t = tinySweepAfterFirstPieces("progress_mismatch");
   ASSERT_EQ(t.first_ran, 2);

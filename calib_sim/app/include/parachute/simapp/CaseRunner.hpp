@@ -50,6 +50,11 @@ struct RunOptions {
   /// so that a run killed part-way (a session's end) can go on from there. 0: never. Removed
   /// once the run has written final_shape.json.
   double progress_every_transits = 0.0;
+  /// rbc_duct: transits the case travelled in its earlier, finished pieces (an extension of an
+  /// unsteady case): run.min_transits counts them, so the piece need not wait the full minimum
+  /// again, but it still waits kResumeSettleTransits (or run.min_transits if smaller) after the
+  /// fluid's restart. run.max_transits stays per piece. 0: a first piece.
+  double earlier_transits = 0.0;
   /// rbc_duct: this run continues a piece that was interrupted after `transits` transits,
   /// `steps` steps and `wall_seconds` (from its progress_shape.json, given as initial_shape): the
   /// limits run.min_transits, run.max_transits, run.max_steps and run.max_wall_seconds count

@@ -80,7 +80,8 @@ struct SweepOptions {
   /// depend on it; the re-simulation test checks that from the resting disc.
   bool continuation = true;
   /// Also run again the finished cases that stopped unsteady at a transit, step or wall-time
-  /// limit, each from its own final shape, for another run's worth of transits: a long
+  /// limit, each from its own final shape, for up to another run.max_transits (run.min_transits
+  /// counts the transits already travelled; RunOptions::earlier_transits): a long
   /// relaxation is done in pieces that each finish (and can be committed) on their own. The
   /// earlier runs are kept as summary-<k>.json / run-<k>.log and listed in the new summary's
   /// `earlier_runs` (with the transits travelled so far in `transits_total`).
