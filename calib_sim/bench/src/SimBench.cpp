@@ -71,13 +71,20 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-lbm::LatticeConfig ductConfig(const Options& o, int threads, lbm::Kernel kernel, double u = 0.01) {
+// The shipped rbc_duct lattice (calib_sim/cases/rbc_duct.toml): Re 0.5 and the membrane
+// stiffness number K/eta = (1 + 2C) U / Ca = 1.2 at Ca 0.6, C 100, so U = 0.003582 at any
+// resolution and nu = U H / Re (tau 1.188 at 32 across, as `parachute-sim describe` prints).
+// Until 2026-12-17 the bench used Re 0.1 at U = 0.01 (tau 10.1 at 32 across, 48.5 inside the
+// cell at lambda 5), where the coupled case diverged within a few hundred steps.
+constexpr double kShippedU = 1.2 * 0.6 / 201.0;
+constexpr double kShippedRe = 0.5;
+
+lbm::LatticeConfig ductConfig(const Options& o, int threads, lbm::Kernel kernel, double u = kShippedU) {
   lbm::LatticeConfig c;
   c.ny = c.nz = o.across;
   c.nx = int(std::lround(o.length_h * o.across));
   c.geometry = lbm::Geometry::duct;
-  // Re = 0.1 at U = 0.01 (tau 8.9 at 28 nodes): nu = U H / Re; u sets the body force only.
-  const double nu = 0.01 * o.across / 0.1;
+  const double nu = kShippedU * o.across / kShippedRe;
   c.tau = lbm::tauFromViscosity(nu);
   c.body_force_x = lbm::ductForceForMeanVelocity(c.ny, c.nz, u, nu);
   c.threads = threads;
@@ -153,12 +160,12 @@ int main(int argc, char** argv) {
       auto mesh = membrane::makeBiconcaveCell(sub, 0.8 * 3.91 / dx_um);  // fits the 7 um duct
       membrane::rotateMesh(mesh, membrane::Axis::y, 1.5707963267948966);
       membrane::translateMesh(mesh, 0.3 * probe.nx, 0.5 * (probe.ny - 1), 0.5 * (probe.nz - 1));
-      // rbc_duct membrane: Skalak, C = 100, bending, volume and area penalties, Ca = 0.5.
-      // U = 0.002 keeps the explicit coupling stable: K/eta = (1 + 2C) U / Ca = 0.8.
-      const double nu = probe.viscosity(), u = 0.002;
+      // rbc_duct membrane: Skalak, C = 100, bending, volume and area penalties, Ca = 0.6 at the
+      // shipped stiffness number K/eta = 1.2 (ductConfig).
+      const double nu = probe.viscosity(), u = kShippedU;
       membrane::MembraneParameters mp;
       mp.law = membrane::ElasticLaw::skalak;
-      mp.shear_modulus = nu * u / 0.5;
+      mp.shear_modulus = nu * u / 0.6;
       mp.area_dilation_ratio = 100.0;
       const double r0 = 3.91 / dx_um;
       mp.bending_modulus = 0.0033 * r0 * r0 * mp.shear_modulus;

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <parachute/coupling/ImmersedBoundary.hpp>
 
+#include <algorithm>
 #include <type_traits>
 
 namespace parachute::coupling {
@@ -17,13 +18,16 @@ struct KernelPoint {
   int sign;
   int side;
 };
+// A node more than a lattice spacing beyond a wall (a diverged membrane, or a non-finite
+// position) is clamped onto the lattice: the run is wrong then and its health check says so,
+// but no index leaves the fields. For nodes inside the walls the result is unchanged.
 inline KernelPoint kernelPoint(int i, int n, bool wall) noexcept {
   if (!wall) {
     i %= n;
     return {i < 0 ? i + n : i, 1, 0};
   }
-  if (i < 0) return {-1 - i, -1, -1};
-  if (i >= n) return {2 * n - 1 - i, -1, 1};
+  if (i < 0) return {std::min(-1 - i, n - 1), -1, -1};
+  if (i >= n) return {std::max(2 * n - 1 - i, 0), -1, 1};
   return {i, 1, 0};
 }
 
@@ -74,6 +78,12 @@ inline int wrap(int i, int n) noexcept {
 template <int P>
 inline void makeStencil(const LatticeShape& l, double x, double y, double z, NodeStencil& s) noexcept {
   constexpr DeltaKernel kernel = static_cast<DeltaKernel>(P);
+  // A non-finite or absurd position (a diverged run) would make the integer conversion below
+  // undefined: put it at the origin (kernelPoint then keeps every index on the lattice).
+  const auto tame = [](double v) { return v > -1e6 && v < 1e6 ? v : 0.0; };
+  x = tame(x);
+  y = tame(y);
+  z = tame(z);
   const int x0 = deltaStencil(kernel, x, s.wx);
   const int y0 = deltaStencil(kernel, y, s.wy);
   const int z0 = deltaStencil(kernel, z, s.wz);

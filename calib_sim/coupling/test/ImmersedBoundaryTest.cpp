@@ -156,6 +156,42 @@ TEST(ImmersedBoundary, InterpolationOnAStationaryWallIsZeroAndGrowsIntoTheFluid)
   EXPECT_LT(near_x, 0.5 * far_x);
 }
 
+TEST(ImmersedBoundary, NodesFarBeyondTheWallsOrNotFiniteStayOnTheLatticeAndLeaveTheOthersUnchanged) {
+  // A diverged membrane: without the clamp these indexed far outside the fields (a crash of
+  // parachute_sim_bench at 32 across, 2026-12-17).
+  auto c = box(lbm::Geometry::duct);
+  c.body_force_x = 1e-5;
+  lbm::FluidSolver f(c);
+  for (int s = 0; s < 50; ++s) f.step();
+  const ImmersedBoundary ib(DeltaKernel::four_point);
+  const double nan = std::nan("");
+  const std::vector<double> x = {5.3, 5.3, 5.3, nan, 1e300, 7.0};
+  const std::vector<double> y = {7.5, -40.0, 60.0, 7.5, 7.5, 1e12};
+  const std::vector<double> z = {7.5, 7.5, -100.0, nan, 7.5, 7.5};
+  const std::vector<double> fx(x.size(), 1e-4), fy(x.size(), 0.0), fz(x.size(), 0.0);
+  std::vector<double> ux(x.size()), uy(x.size()), uz(x.size());
+  ib.interpolateVelocity(f, x.size(), x.data(), y.data(), z.data(), ux.data(), uy.data(), uz.data());
+  for (std::size_t k = 0; k < x.size(); ++k) EXPECT_TRUE(std::isfinite(ux[k])) << k;
+  // Every point of every stencil indexes the fields.
+  coupling::KernelStencils st;
+  ib.computeStencils(f, x.size(), x.data(), y.data(), z.data(), st);
+  for (std::size_t k = 0; k < x.size(); ++k)
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b)
+        for (int cc = 0; cc < 4; ++cc) {
+          const std::int64_t i = std::int64_t(st.nodes[k].ox[a]) + st.nodes[k].oy[b] + st.nodes[k].oz[cc];
+          ASSERT_GE(i, 0) << "node " << k;
+          ASSERT_LT(i, std::int64_t(f.fieldSize())) << "node " << k;
+        }
+  double alone_x, alone_y, alone_z;
+  ib.interpolateVelocity(f, 1, x.data(), y.data(), z.data(), &alone_x, &alone_y, &alone_z);
+  EXPECT_EQ(ux[0], alone_x);
+  ib.spreadForces(f, x.size(), x.data(), y.data(), z.data(), fx.data(), fy.data(), fz.data());
+  double total = 0.0;
+  for (std::size_t i = 0; i < f.fieldSize(); ++i) total += f.forceX()[i];
+  EXPECT_TRUE(std::isfinite(total));
+}
+
 TEST(ImmersedBoundary, SpreadingNextToAWallIsTheAdjointOfInterpolation) {
   // sum_k F_k . u(X_k) must equal sum_m f_m . u_m for any velocity field: the power the nodes
   // put into the fluid is what the fluid sees, also when kernels overlap the walls.

@@ -56,7 +56,10 @@ class ImmersedBoundary {
   DeltaKernel kernel() const noexcept { return kernel_; }
 
   /// Adds the spread force density of n nodes at (x, y, z) with forces (fx, fy, fz) to the
-  /// fluid's per-node force field (it does not clear it first).
+  /// fluid's per-node force field (it does not clear it first). Memory-safe for any position:
+  /// a node more than a spacing beyond a wall, or non-finite, is clamped onto the lattice (a
+  /// diverged run; the caller's health check must catch it, the result is then meaningless).
+  /// The same holds for interpolateVelocity() and computeStencils().
   void spreadForces(lbm::FluidSolver& fluid, std::size_t n, const double* x, const double* y,
                     const double* z, const double* fx, const double* fy,
                     const double* fz) const noexcept;
