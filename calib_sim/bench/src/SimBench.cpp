@@ -139,7 +139,7 @@ int main(int argc, char** argv) {
               "MLUPS/CPU-core");
 
   std::vector<double> ref(o.threads.size()), fast(o.threads.size()), coupled(o.threads.size(), 0.0);
-  std::vector<double> ref_cpu(o.threads.size()), fast_cpu(o.threads.size());
+  std::vector<double> ref_cpu(o.threads.size()), fast_cpu(o.threads.size()), variable(o.threads.size());
   for (std::size_t t = 0; t < o.threads.size(); ++t) {
     for (auto kernel : {lbm::Kernel::reference, lbm::Kernel::fast}) {
       lbm::FluidSolver f(ductConfig(o, o.threads[t], kernel));
@@ -151,6 +151,24 @@ int main(int argc, char** argv) {
       std::printf("%-26s %8d %10.1f %10.3f %16.1f\n",
                   kernel == lbm::Kernel::fast ? "fluid, fast kernel" : "fluid, reference kernel",
                   o.threads[t], mlups, 1e3 / sps, rate.steps_per_cpu_s * nodes * 1e-6);
+    }
+    {
+      // The collision the coupled solver runs: per-node relaxation rates, here lambda 5 inside
+      // a cell-sized ball (the fluid alone, no membrane).
+      lbm::FluidSolver f(ductConfig(o, o.threads[t], lbm::Kernel::fast));
+      std::vector<double> ratio(f.fieldSize(), 1.0);
+      const double r_lu = 0.5 * o.across * 0.9, cx = 0.3 * f.nx(), cy = 0.5 * (f.ny() - 1), cz = 0.5 * (f.nz() - 1);
+      for (int z = 0; z < f.nz(); ++z)
+        for (int y = 0; y < f.ny(); ++y)
+          for (int x = 0; x < f.nx(); ++x) {
+            const double d2 = (x - cx) * (x - cx) + (y - cy) * (y - cy) + (z - cz) * (z - cz);
+            if (d2 < r_lu * r_lu) ratio[std::size_t(f.index(x, y, z))] = 5.0;
+          }
+      f.setViscosityRatio(ratio);
+      const Rate rate = timeSteps([&](int n) { f.run(n); }, o.seconds);
+      variable[t] = rate.steps_per_wall_s * nodes * 1e-6;
+      std::printf("%-26s %8d %10.1f %10.3f %16.1f\n", "fluid, variable viscosity", o.threads[t], variable[t],
+                  1e3 / rate.steps_per_wall_s, rate.steps_per_cpu_s * nodes * 1e-6);
     }
 #if defined(PARACHUTE_BENCH_COUPLED)
     {
