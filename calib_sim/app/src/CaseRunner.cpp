@@ -436,6 +436,7 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
       progress["resumed"] = resumed;
       progress["parameters"] = toJson(c);
       progress["written_utc"] = surface::utcTimestampNow();
+      saveSeries();  // first: a killed run keeps its time series up to its progress shape
       writeJsonAtomically(out / kProgressShapeFile, progress);
     }
     if (const char* why = stopReason(detector, c, piece_transits, piece_steps, piece_wall)) {

@@ -77,6 +77,11 @@ int main(int argc, char** argv) {
   run->add_option("--initial-shape", initial_shape,
                   "rbc_duct: start from this final_shape.json (rescaled to the reference volume), not the resting disc")
       ->check(CLI::ExistingFile);
+  double run_progress_every = 0.0;
+  run->add_option("--progress-every", run_progress_every,
+                  "rbc_duct: write DIR/progress_shape.json and the time series so far every this many transits "
+                  "(a killed run can be started again from the shape with --initial-shape; 0: never)")
+      ->check(CLI::NonNegativeNumber);
 
   std::string sweep_file, sweep_out;
   std::vector<std::string> sweep_sets;
@@ -140,6 +145,7 @@ int main(int argc, char** argv) {
       o.snapshots = !no_snapshots;
       o.log = printLine;
       o.initial_shape = initial_shape;
+      o.progress_every_transits = run_progress_every;
       const auto s = runCase(setup, out_dir, o);
       std::printf("%s: %s", setup.config.name.c_str(), s.value("status", "?").c_str());
       if (s.contains("taylor_deformation")) std::printf("  Ta %.4f", s["taylor_deformation"].get<double>());

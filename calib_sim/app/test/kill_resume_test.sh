@@ -20,6 +20,7 @@ done
 kill -9 $pid
 wait $pid 2>/dev/null || true
 test ! -f "$out/case-0000/summary.json"
+test -f "$out/case-0000/timeseries.h5"  # the series so far, saved with the progress shape
 "$sim" --threads 1 sweep "$sweep" --out "$out" $sets --no-snapshots --progress-every 0.02 > "$out.log2" 2>&1 || {
   cat "$out.log2"; exit 1; }
 cat "$out.log2"
@@ -28,5 +29,6 @@ grep -q ' 1 resumed, ' "$out.log2"
 test -f "$out/case-0000/summary.json"
 test ! -f "$out/case-0000/progress_shape.json"
 grep -q '"resumed"' "$out/case-0000/summary.json"
+test -f "$out/case-0000/timeseries-part-1.h5"
 grep -q 'the run was interrupted and resumes' "$out/case-0000/run.log"
 echo "kill and resume: ok"

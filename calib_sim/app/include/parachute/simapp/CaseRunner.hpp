@@ -47,8 +47,9 @@ struct RunOptions {
   std::string initial_shape_label;                   ///< e.g. "steady shape of case-0003"
   /// rbc_duct: every this many transits, write out_dir/progress_shape.json (final_shape.json's
   /// fields, plus the piece's transits, steps and wall seconds so far and the case's parameters),
-  /// so that a run killed part-way (a session's end) can go on from there. 0: never. Removed
-  /// once the run has written final_shape.json.
+  /// and the time series so far to timeseries.h5, so that a run killed part-way (a session's
+  /// end) can go on from there and keeps its record. 0: never. The progress shape is removed once
+  /// the run has written final_shape.json.
   double progress_every_transits = 0.0;
   /// rbc_duct: transits the case travelled in its earlier, finished pieces (an extension of an
   /// unsteady case): run.min_transits counts them, so the piece need not wait the full minimum
