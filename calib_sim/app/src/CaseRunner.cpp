@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "parachute/surface/UtcTimestamp.hpp"
 #include "parachute/simapp/CaseRunner.hpp"
+#include "parachute/simapp/CaseSolvers.hpp"
 
 #include <parachute/Version.hpp>
 #include <parachute/coupling/CoupledSolver.hpp>
@@ -66,28 +67,6 @@ nlohmann::json baseSummary(const CaseSetup& s) {
 
 void say(const RunOptions& o, const std::string& line) {
   if (o.log) o.log(line);
-}
-
-membrane::ElasticLaw lawOf(MembraneLaw l) {
-  return l == MembraneLaw::skalak ? membrane::ElasticLaw::skalak : membrane::ElasticLaw::neo_hookean;
-}
-
-membrane::BendingScheme bendingSchemeOf(const std::string& name) {
-  if (name == "dihedral") return membrane::BendingScheme::dihedral;
-  if (name == "dihedral_tan") return membrane::BendingScheme::dihedral_tan;
-  return membrane::BendingScheme::julicher;
-}
-
-membrane::MembraneParameters membraneParameters(const CaseSetup& s) {
-  membrane::MembraneParameters p;
-  p.law = lawOf(s.config.membrane.law);
-  p.shear_modulus = s.shear_modulus_lu;
-  p.area_dilation_ratio = s.config.membrane.law == MembraneLaw::skalak ? s.config.membrane.C : 0.0;
-  p.bending_modulus = s.bending_modulus_lu;
-  p.bending_scheme = bendingSchemeOf(s.config.membrane.bending_scheme);
-  p.volume_modulus = s.volume_modulus_lu;
-  p.global_area_modulus = s.global_area_modulus_lu;
-  return p;
 }
 
 const int* flatTriangles(const membrane::TriangleMesh& m) {
@@ -223,18 +202,12 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
              u_series_force / U, static_cast<double>(calib_steps), correction));
 
   // The cell: resting Evans-Fung disc (axis z), squeezed along y to enter if needed.
-  membrane::TriangleMesh reference = membrane::makeBiconcaveCell(s.mesh_subdivisions, s.cell_radius_lu);
-  membrane::TriangleMesh initial = reference;
-  const double f = s.initial_squeeze;
-  const double x0 = 0.5 * s.nx, yc = 0.5 * (s.ny - 1), zc = 0.5 * (s.nz - 1);
-  std::string initial_state = "resting biconcave disc (axis z), squeezed to " + fmt("%.3f", f) + " along y";
-  if (o.initial_shape.empty()) {
-    for (std::size_t i = 0; i < initial.nodeCount(); ++i) {
-      initial.x[i] = x0 + initial.x[i] / f;
-      initial.y[i] = yc + initial.y[i] * f;
-      initial.z[i] = zc + initial.z[i];
-    }
-  } else {
+  const membrane::TriangleMesh reference = restingDuctCell(s);
+  membrane::TriangleMesh initial = enteringDuctCell(s, reference);
+  std::string initial_state =
+      "resting biconcave disc (axis z), squeezed to " + fmt("%.3f", s.initial_squeeze) + " along y";
+  if (!o.initial_shape.empty()) {
+    const double x0 = 0.5 * s.nx, yc = 0.5 * (s.ny - 1), zc = 0.5 * (s.nz - 1);
     const nlohmann::json shape = readJson(o.initial_shape);
     const int shape_resolution = shape.value("resolution", 0);
     if (shape_resolution <= 0 || shape.value("mesh_nodes", 0) != c.mesh_nodes ||
@@ -273,25 +246,7 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
                     ", scaled by " + fmt("%.5f", scale) + " to the reference volume";
   }
   say(o, "initial state: " + initial_state);
-  membrane::MembraneModel model(reference, membraneParameters(s));
-
-  lbm::LatticeConfig lattice;
-  lattice.nx = s.nx;
-  lattice.ny = s.ny;
-  lattice.nz = s.nz;
-  lattice.geometry = lbm::Geometry::duct;
-  lattice.tau = s.tau;
-  lattice.body_force_x = body_force;
-  lattice.threads = o.threads;
-  coupling::CouplingConfig cc;
-  cc.kernel_points = c.lattice.kernel_points;
-  cc.viscosity_ratio = c.viscosity_ratio;
-  cc.max_volume_drift = c.run.max_volume_drift;
-  cc.wall_repulsion_range = c.lattice.wall_repulsion_range;
-  cc.wall_repulsion_force = c.lattice.wall_repulsion * s.shear_modulus_lu;  // mu_s dx, dx = 1
-  // 1 / (6 pi eta dx) with eta = rho nu (rho = 1, dx = 1).
-  cc.node_mobility = c.lattice.node_mobility / (6.0 * 3.14159265358979 * s.units.kinematicViscosity_lu());
-  coupling::CoupledSolver solver(lattice, std::move(model), std::move(initial), cc);
+  coupling::CoupledSolver solver = makeDuctSolver(s, reference, std::move(initial), body_force, o.threads);
 
   const double dx_um = s.units.dx_m() * 1e6;
   const std::size_t n = solver.mesh().nodeCount();
@@ -622,10 +577,10 @@ nlohmann::json runRbcStretch(const CaseSetup& s, const fs::path& out, const RunO
   t.subdivisions = s.mesh_subdivisions;
   t.radius_r0_um = c.cell.radius_um;
   t.shear_modulus_uN_m = c.membrane.shear_modulus_uN_m;
-  t.law = lawOf(c.membrane.law);
+  t.law = elasticLaw(c.membrane.law);
   t.area_dilation_ratio = c.membrane.C;
   t.bending_modulus_J = s.bending_modulus_J;
-  t.bending_scheme = bendingSchemeOf(c.membrane.bending_scheme);
+  t.bending_scheme = bendingScheme(c.membrane.bending_scheme);
   // Reduced penalties: k_V R0 / mu_s, k_A / mu_s (pN/um^2 and uN/m).
   t.volume_modulus_pN_um2 = c.membrane.volume_modulus * c.membrane.shear_modulus_uN_m / c.cell.radius_um;
   t.global_area_modulus_uN_m = c.membrane.global_area_modulus * c.membrane.shear_modulus_uN_m;
@@ -775,6 +730,7 @@ RunOptions::ResumePoint resumePointFrom(const fs::path& progress_file) {
     r.steps = p.at("steps").get<std::int64_t>();
     r.wall_seconds = p.at("wall_seconds").get<double>();
     r.resumed = p.value("resumed", nlohmann::json::array());
+    r.parameters = p.value("parameters", nlohmann::json());
   } catch (const std::exception& e) {
     throw CaseError("progress file '" + progress_file.string() + "' is unreadable or incomplete: " + e.what());
   }

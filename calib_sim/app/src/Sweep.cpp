@@ -400,18 +400,15 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
       ++out.extended;
     } else if (fs::exists(progress)) {
       // Killed part-way (a first piece, or an extension): go on from the last progress shape.
-      nlohmann::json written;
       try {
-        written = readJson(progress).value("parameters", nlohmann::json());
+        resume = resumePointFrom(progress);
       } catch (const std::exception& e) {
-        throw CaseError("sweep '" + plan.source + "': " + progress.string() + " is unreadable (" + e.what() +
-                        "); remove it to run the case again from rest");
+        throw CaseError("sweep '" + plan.source + "': " + e.what() + "; remove it to run the case again from rest");
       }
-      if (written != toJson(plan.caseConfig(c))) {
+      if (resume.parameters != toJson(plan.caseConfig(c))) {
         throw CaseError("sweep '" + plan.source + "': " + progress.string() +
                         " was written with other parameters than this sweep's; remove it to run the case from rest");
       }
-      resume = resumePointFrom(progress);
       std::size_t pieces = 0;
       while (fs::exists(case_dir / ("summary-" + std::to_string(pieces + 1) + ".json"))) ++pieces;
       if (pieces > 0) {  // an interrupted extension: its pieces so far, as the extension had them

@@ -1,26 +1,31 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // parachute_sim_bench: MLUPS of the lattice Boltzmann step (fast kernel next to the reference
 // kernel, same run, same domain) and of the coupled IB solver, with 1 and 2 OpenMP threads,
-// on the rbc_duct domain (square duct, `--across` nodes across, `--length` H long).
+// on the rbc_duct domain. The domain, tau, force, membrane and coupling come from the case
+// file (default: the shipped calib_sim/cases/rbc_duct.toml) through the same CaseSetup and
+// solver factory (simapp/CaseSolvers.hpp) that parachute-sim runs, so the bench times the
+// configuration of the sweep.
 //
-//   parachute_sim_bench [--across 28] [--length 5] [--seconds 2] [--threads 1,2] [--mesh 2562]
+//   parachute_sim_bench [--case FILE] [--set key=value ...] [--across N] [--length H]
+//                       [--mesh NODES] [--seconds 2] [--threads 1,2]
 //
-// Timings are wall-clock over whole steps after a warm-up; each figure is the best of 3 runs.
-#include <parachute/lbm/DuctFlow.hpp>
+// --across, --length (in channel sizes H) and --mesh are short for --set resolution=N,
+// channel.length_um=H*size and mesh_nodes=NODES. Timings are wall-clock over whole steps after
+// a warm-up; each figure is the best of 3 runs.
 #include <parachute/lbm/FluidSolver.hpp>
 
-#if defined(PARACHUTE_BENCH_COUPLED)
-#include <parachute/coupling/CoupledSolver.hpp>
-#include <parachute/membrane/MembraneModel.hpp>
-#include <parachute/membrane/MeshFactory.hpp>
-#endif
+#include <parachute/simapp/CaseConfig.hpp>
+#include <parachute/simapp/CaseSetup.hpp>
+#include <parachute/simapp/CaseSolvers.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <functional>
 #include <string>
 #include <vector>
@@ -30,17 +35,17 @@ using namespace parachute;
 namespace {
 
 struct Options {
-  int across = 28;
-  double length_h = 5.0;
+  std::string case_file = PARACHUTE_SHIPPED_DUCT_CASE;
+  std::vector<std::string> sets;
+  double length_h = 0.0;  // 0: the case's
   double seconds = 2.0;
   std::vector<int> threads = {1, 2};
-  int mesh_nodes = 2562;
 };
 
 [[noreturn]] void usage(const char* why) {
   std::fprintf(stderr,
-               "parachute_sim_bench: %s\nusage: parachute_sim_bench [--across N] [--length H] "
-               "[--seconds S] [--threads 1,2] [--mesh NODES]\n",
+               "parachute_sim_bench: %s\nusage: parachute_sim_bench [--case FILE] [--set key=value ...] "
+               "[--across N] [--length H] [--mesh NODES] [--seconds S] [--threads 1,2]\n",
                why);
   std::exit(2);
 }
@@ -51,10 +56,12 @@ Options parse(int argc, char** argv) {
     const std::string k = argv[a];
     if (a + 1 >= argc) usage(("option " + k + " needs a value").c_str());
     const char* v = argv[++a];
-    if (k == "--across") o.across = std::atoi(v);
+    if (k == "--case") o.case_file = v;
+    else if (k == "--set") o.sets.emplace_back(v);
+    else if (k == "--across") o.sets.push_back(std::string("resolution=") + v);
+    else if (k == "--mesh") o.sets.push_back(std::string("mesh_nodes=") + v);
     else if (k == "--length") o.length_h = std::atof(v);
     else if (k == "--seconds") o.seconds = std::atof(v);
-    else if (k == "--mesh") o.mesh_nodes = std::atoi(v);
     else if (k == "--threads") {
       o.threads.clear();
       for (const char* p = v; *p;) {
@@ -66,27 +73,35 @@ Options parse(int argc, char** argv) {
     } else
       usage(("unknown option " + k).c_str());
   }
-  if (o.across < 2 || o.length_h <= 0 || o.seconds <= 0 || o.threads.empty())
-    usage("bad value");
+  if (o.length_h < 0 || o.seconds <= 0 || o.threads.empty() ||
+      std::any_of(o.threads.begin(), o.threads.end(), [](int t) { return t < 1; }))
+    usage("bad value (--length > 0, --seconds > 0, --threads a list of counts >= 1)");
   return o;
 }
 
-// The shipped rbc_duct lattice (calib_sim/cases/rbc_duct.toml): Re 0.5 and the membrane
-// stiffness number K/eta = (1 + 2C) U / Ca = 1.2 at Ca 0.6, C 100, so U = 0.003582 at any
-// resolution and nu = U H / Re (tau 1.188 at 32 across, as `parachute-sim describe` prints).
-// Until 2026-12-17 the bench used Re 0.1 at U = 0.01 (tau 10.1 at 32 across, 48.5 inside the
-// cell at lambda 5), where the coupled case diverged within a few hundred steps.
-constexpr double kShippedU = 1.2 * 0.6 / 201.0;
-constexpr double kShippedRe = 0.5;
+// The case in lattice units, as parachute-sim would run it. --length needs the channel size
+// of the case, so the case is read once without it.
+simapp::CaseSetup loadSetup(const Options& o) {
+  std::vector<std::string> sets = o.sets;
+  if (o.length_h > 0) {
+    const simapp::CaseConfig plain = simapp::loadCase(o.case_file, sets);
+    sets.push_back("channel.length_um=" + std::to_string(o.length_h * plain.channel.size_um));
+  }
+  const simapp::CaseConfig config = simapp::loadCase(o.case_file, sets);
+  if (config.kind != simapp::CaseKind::rbc_duct)
+    throw simapp::CaseError("case '" + config.source + "': the bench times rbc_duct cases only");
+  return simapp::makeSetup(config);
+}
 
-lbm::LatticeConfig ductConfig(const Options& o, int threads, lbm::Kernel kernel, double u = kShippedU) {
+// The fluid alone on the case's lattice: its tau and the series force for its U.
+lbm::LatticeConfig ductConfig(const simapp::CaseSetup& s, int threads, lbm::Kernel kernel) {
   lbm::LatticeConfig c;
-  c.ny = c.nz = o.across;
-  c.nx = int(std::lround(o.length_h * o.across));
+  c.nx = s.nx;
+  c.ny = s.ny;
+  c.nz = s.nz;
   c.geometry = lbm::Geometry::duct;
-  const double nu = kShippedU * o.across / kShippedRe;
-  c.tau = lbm::tauFromViscosity(nu);
-  c.body_force_x = lbm::ductForceForMeanVelocity(c.ny, c.nz, u, nu);
+  c.tau = s.tau;
+  c.body_force_x = s.body_force_lu;
   c.threads = threads;
   c.kernel = kernel;
   return c;
@@ -130,8 +145,17 @@ Rate timeSteps(const std::function<void(int)>& step, double seconds) {
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   const Options o = parse(argc, argv);
-  const auto probe = ductConfig(o, 1, lbm::Kernel::fast);
+  simapp::CaseSetup setup;
+  try {
+    setup = loadSetup(o);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "parachute_sim_bench: %s\n", e.what());
+    return 2;
+  }
+  const auto probe = ductConfig(setup, 1, lbm::Kernel::fast);
   const double nodes = double(probe.nx) * probe.ny * probe.nz;
+  std::printf("case %s\n", setup.config.source.c_str());
+  for (const auto& line : setup.describe()) std::printf("  %s\n", line.c_str());
   std::printf("rbc_duct domain: %d x %d x %d = %.0f fluid nodes (duct, walls y/z, periodic x), "
               "tau %.3f, double precision\n",
               probe.nx, probe.ny, probe.nz, nodes, probe.tau);
@@ -142,7 +166,7 @@ int main(int argc, char** argv) {
   std::vector<double> ref_cpu(o.threads.size()), fast_cpu(o.threads.size()), variable(o.threads.size());
   for (std::size_t t = 0; t < o.threads.size(); ++t) {
     for (auto kernel : {lbm::Kernel::reference, lbm::Kernel::fast}) {
-      lbm::FluidSolver f(ductConfig(o, o.threads[t], kernel));
+      lbm::FluidSolver f(ductConfig(setup, o.threads[t], kernel));
       const Rate rate = timeSteps([&](int n) { f.run(n); }, o.seconds);
       const double sps = rate.steps_per_wall_s;
       const double mlups = sps * nodes * 1e-6;
@@ -153,16 +177,17 @@ int main(int argc, char** argv) {
                   o.threads[t], mlups, 1e3 / sps, rate.steps_per_cpu_s * nodes * 1e-6);
     }
     {
-      // The collision the coupled solver runs: per-node relaxation rates, here lambda 5 inside
-      // a cell-sized ball (the fluid alone, no membrane).
-      lbm::FluidSolver f(ductConfig(o, o.threads[t], lbm::Kernel::fast));
+      // The collision the coupled solver runs: per-node relaxation rates, here lambda inside
+      // a ball of the cell's radius (the fluid alone, no membrane).
+      lbm::FluidSolver f(ductConfig(setup, o.threads[t], lbm::Kernel::fast));
       std::vector<double> ratio(f.fieldSize(), 1.0);
-      const double r_lu = 0.5 * o.across * 0.9, cx = 0.3 * f.nx(), cy = 0.5 * (f.ny() - 1), cz = 0.5 * (f.nz() - 1);
+      const double r_lu = std::min(setup.cell_radius_lu, 0.45 * f.ny());
+      const double cx = 0.5 * f.nx(), cy = 0.5 * (f.ny() - 1), cz = 0.5 * (f.nz() - 1);
       for (int z = 0; z < f.nz(); ++z)
         for (int y = 0; y < f.ny(); ++y)
           for (int x = 0; x < f.nx(); ++x) {
             const double d2 = (x - cx) * (x - cx) + (y - cy) * (y - cy) + (z - cz) * (z - cz);
-            if (d2 < r_lu * r_lu) ratio[std::size_t(f.index(x, y, z))] = 5.0;
+            if (d2 < r_lu * r_lu) ratio[std::size_t(f.index(x, y, z))] = setup.config.viscosity_ratio;
           }
       f.setViscosityRatio(ratio);
       const Rate rate = timeSteps([&](int n) { f.run(n); }, o.seconds);
@@ -170,39 +195,20 @@ int main(int argc, char** argv) {
       std::printf("%-26s %8d %10.1f %10.3f %16.1f\n", "fluid, variable viscosity", o.threads[t], variable[t],
                   1e3 / rate.steps_per_wall_s, rate.steps_per_cpu_s * nodes * 1e-6);
     }
-#if defined(PARACHUTE_BENCH_COUPLED)
     {
-      // A resting biconcave cell (R0 = 3.91 um for H = 7 um) in the middle of the duct.
-      const double dx_um = 7.0 / o.across;
-      const int sub = int(std::lround(std::sqrt((o.mesh_nodes - 2) / 10.0)));
-      auto mesh = membrane::makeBiconcaveCell(sub, 0.8 * 3.91 / dx_um);  // fits the 7 um duct
-      membrane::rotateMesh(mesh, membrane::Axis::y, 1.5707963267948966);
-      membrane::translateMesh(mesh, 0.3 * probe.nx, 0.5 * (probe.ny - 1), 0.5 * (probe.nz - 1));
-      // rbc_duct membrane: Skalak, C = 100, bending, volume and area penalties, Ca = 0.6 at the
-      // shipped stiffness number K/eta = 1.2 (ductConfig).
-      const double nu = probe.viscosity(), u = kShippedU;
-      membrane::MembraneParameters mp;
-      mp.law = membrane::ElasticLaw::skalak;
-      mp.shear_modulus = nu * u / 0.6;
-      mp.area_dilation_ratio = 100.0;
-      const double r0 = 3.91 / dx_um;
-      mp.bending_modulus = 0.0033 * r0 * r0 * mp.shear_modulus;
-      mp.volume_modulus = 10.0 * mp.shear_modulus;
-      mp.global_area_modulus = 10.0 * mp.shear_modulus;
-      auto model = membrane::MembraneModel(mesh, mp);
-      coupling::CouplingConfig cc;
-      cc.viscosity_ratio = 5.0;
-      coupling::CoupledSolver s(ductConfig(o, o.threads[t], lbm::Kernel::fast, u), std::move(model),
-                                std::move(mesh), cc);
+      // The case's cell as it enters the channel, its membrane and coupling (CaseSolvers), at
+      // the series force (parachute-sim refines the force first; that does not change a step's cost).
+      const auto resting = simapp::restingDuctCell(setup);
+      coupling::CoupledSolver s = simapp::makeDuctSolver(setup, resting, simapp::enteringDuctCell(setup, resting),
+                                                         setup.body_force_lu, o.threads[t]);
       const Rate rate = timeSteps([&](int n) { s.step(n); }, o.seconds);
       const double sps = rate.steps_per_wall_s;
       coupled[t] = sps * nodes * 1e-6;
       const auto health = s.health();
-      std::printf("%-26s %8d %10.1f %10.3f %16.1f   (%ld steps, %s)\n", "coupled (IB, lambda 5)",
+      std::printf("%-26s %8d %10.1f %10.3f %16.1f   (%ld steps, %s)\n", "coupled (IB)",
                   o.threads[t], coupled[t], 1e3 / sps, rate.steps_per_cpu_s * nodes * 1e-6,
                   long(s.steps()), health.ok() ? "membrane healthy" : health.describe().c_str());
     }
-#endif
   }
   std::printf("\n");
   for (std::size_t t = 0; t < o.threads.size(); ++t)

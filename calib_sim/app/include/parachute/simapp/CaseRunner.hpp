@@ -69,6 +69,7 @@ struct RunOptions {
     std::int64_t steps = 0;
     double wall_seconds = 0.0;
     nlohmann::json resumed = nlohmann::json::array();  ///< earlier interruptions of this piece
+    nlohmann::json parameters;  ///< the case parameters the progress file was written with
   } resume;
 };
 
