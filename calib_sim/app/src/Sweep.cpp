@@ -81,6 +81,13 @@ std::string number(double v) {
   return buf;
 }
 
+// Transits as the log shows them.
+std::string transitsText(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.1f", v);
+  return buf;
+}
+
 std::string clockIn(double seconds) {
   const std::time_t t = std::time(nullptr) + static_cast<std::time_t>(seconds);
   std::tm tm{};
@@ -431,11 +438,11 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     if (resume.active) {
       ro.resume = resume;
       ro.initial_shape = progress;
-      ro.initial_shape_label = "progress shape after " + number(resume.transits) + " transits of this piece (" +
+      ro.initial_shape_label = "progress shape after " + transitsText(resume.transits) + " transits of this piece (" +
                                std::to_string(resume.steps) + " steps; the run was interrupted and resumes)";
     } else if (extending) {
       ro.initial_shape = case_dir / ("final_shape-" + std::to_string(earlier.size()) + ".json");
-      ro.initial_shape_label = "own final shape after " + number(transits_before) + " transits (run " +
+      ro.initial_shape_label = "own final shape after " + transitsText(transits_before) + " transits (run " +
                                std::to_string(earlier.size() + 1) + ")";
     } else if (o.continuation && c.ca_index + 1 < static_cast<int>(plan.capillary_axis.size())) {
       const SweepCase& before = plan.cases[static_cast<std::size_t>(c.index + 1)];
@@ -448,10 +455,11 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     const auto t0 = std::chrono::steady_clock::now();
     char head[160];
     std::snprintf(head, sizeof head, "%s (Ca %.4g, eps %.3g): %s", c.folder.c_str(), c.capillary_number,
-                  c.confinement, resume.active ? ("resumed after " + number(resume.transits) + " transits").c_str()
+                  c.confinement, resume.active ? ("resumed after " + transitsText(resume.transits) + " transits").c_str()
                                                : extending ? "extended" : "started");
     say(head);
     std::string result;
+    double piece_seconds = 0.0;  // the piece's wall seconds over all its parts (summary.json)
     try {
       const CaseSetup setup = makeSetup(plan.caseConfig(c));
       nlohmann::json s = runCase(setup, case_dir, ro);
@@ -466,6 +474,8 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
                     s.value("velocity_ratio", 0.0), s.value("residual", 0.0),
                     static_cast<long long>(s.value("steps", 0)), s.value("mlups", 0.0));
       result = buf;
+      // A resumed piece cost its earlier parts too: the ETA counts what a whole piece costs.
+      piece_seconds = s.value("wall_seconds", 0.0);
     } catch (const SimulationError& e) {
       ++out.diverged;
       log << "diverged: " << e.what() << std::endl;
@@ -478,7 +488,7 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
       result = std::string("DIVERGED: ") + e.what();
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    spent += wall;
+    spent += std::max(wall, piece_seconds);
     ++out.ran;
     int done = 0;
     for (const auto& any : plan.cases) done += caseFinished(dir, any) ? 1 : 0;
