@@ -382,7 +382,18 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
       std::to_string(pending.size()) + " to run, " + std::to_string(mine.size()) + " on this rank with " +
       std::to_string(o.threads) + " thread(s)" + (o.continuation ? ", continuation along Ca" : ""));
 
-  double spent = 0.0;
+  // The ETA: the cases' costs differ by their steps per transit (the lattice velocity follows Ca
+  // at a fixed stiffness number), while their transits to steady are alike. So the seconds spent
+  // so far, per estimated step of the cases done, times the estimated steps of the cases left.
+  std::vector<double> weight(mine.size(), 0.0);
+  for (std::size_t k = 0; k < mine.size(); ++k) {
+    try {
+      weight[k] = std::max(1.0, makeSetup(plan.caseConfig(*mine[k])).estimated_transit_steps);
+    } catch (const std::exception&) {
+      weight[k] = 0.0;  // the case will fail when it runs, and say why; it costs nothing here
+    }
+  }
+  double spent = 0.0, weight_done = 0.0;
   for (std::size_t k = 0; k < mine.size(); ++k) {
     const SweepCase& c = *mine[k];
     const fs::path case_dir = dir / c.folder;
@@ -492,7 +503,11 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     ++out.ran;
     int done = 0;
     for (const auto& any : plan.cases) done += caseFinished(dir, any) ? 1 : 0;
-    const double remaining = (spent / static_cast<double>(k + 1)) * static_cast<double>(mine.size() - k - 1);
+    weight_done += weight[k];
+    double weight_left = 0.0;
+    for (std::size_t j = k + 1; j < mine.size(); ++j) weight_left += weight[j];
+    const double remaining = weight_done > 0.0 ? spent / weight_done * weight_left
+                                               : spent / static_cast<double>(k + 1) * static_cast<double>(mine.size() - k - 1);
     char line[512];
     std::snprintf(line, sizeof line, "%s %s in %.0f s | %d/%d finished | this rank: %zu left, ETA %s (%s)",
                   c.folder.c_str(), result.c_str(), wall, done, out.total, mine.size() - k - 1,
