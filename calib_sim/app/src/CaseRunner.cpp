@@ -391,6 +391,13 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
       progress["resumed"] = resumed;
       progress["parameters"] = toJson(c);
       progress["written_utc"] = surface::utcTimestampNow();
+      // The state so far, as summary.json names it (for `parachute-sim status`).
+      progress["taylor_deformation"] = shape.taylor_deformation;
+      progress["confinement"] = shape.confinement;
+      progress["taylor_deformation_xz"] = side.taylor_deformation;
+      progress["confinement_xz"] = side.confinement;
+      progress["velocity_ratio"] = u_cell / U;
+      progress["residual"] = std::isfinite(detector.residual()) ? detector.residual() : 1.0;
       saveSeries();  // first: a killed run keeps its time series up to its progress shape
       writeJsonAtomically(out / kProgressShapeFile, progress);
     }

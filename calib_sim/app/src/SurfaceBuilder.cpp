@@ -27,6 +27,19 @@ std::string listOf(const std::vector<std::string>& v) {
 
 }  // namespace
 
+NodeShape nodeShapeOf(const nlohmann::json& r) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  NodeShape out;
+  out.taylor_deformation = r.contains("taylor_deformation") ? r.at("taylor_deformation").get<double>() : nan;
+  out.confinement = r.contains("confinement") ? r.at("confinement").get<double>() : nan;
+  if (r.contains("taylor_deformation_xz") && r.contains("confinement_xz")) {
+    out.two_views = true;
+    out.taylor_deformation = 0.5 * (out.taylor_deformation + r.at("taylor_deformation_xz").get<double>());
+    out.confinement = 0.5 * (out.confinement + r.at("confinement_xz").get<double>());
+  }
+  return out;
+}
+
 surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incomplete, SurfaceBuildReport* report) {
   const fs::path sweep_file = dir / "sweep.json";
   if (!fs::exists(sweep_file)) {
@@ -85,22 +98,17 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incompl
       node_records.push_back(record);
       continue;
     }
-    node.confinement = s.at("confinement").get<double>();
-    node.taylor_deformation = s.at("taylor_deformation").get<double>();
-    if (s.contains("taylor_deformation_xz") && s.contains("confinement_xz")) {
-      // The camera sees the cell from z, but the cell may have entered turned a quarter turn
-      // about the axis: its two-mirror-plane shape then shows the (x, z) view. Both are equally
-      // likely, so the node holds the mean; the half-difference is the orientation's share of
-      // the uncertainty (simulator.md, "The surface").
-      const double ta_xz = s["taylor_deformation_xz"].get<double>();
-      const double eps_xz = s["confinement_xz"].get<double>();
-      record["taylor_deformation_xy"] = node.taylor_deformation;
-      record["taylor_deformation_xz"] = ta_xz;
-      record["confinement_xy"] = node.confinement;
-      record["confinement_xz"] = eps_xz;
-      node.taylor_deformation = 0.5 * (node.taylor_deformation + ta_xz);
-      node.confinement = 0.5 * (node.confinement + eps_xz);
+    // The half-difference of the views is the orientation's share of the uncertainty
+    // (simulator.md, "The surface").
+    const NodeShape shape = nodeShapeOf(s);
+    if (shape.two_views) {
+      record["taylor_deformation_xy"] = s.at("taylor_deformation").get<double>();
+      record["taylor_deformation_xz"] = s["taylor_deformation_xz"].get<double>();
+      record["confinement_xy"] = s.at("confinement").get<double>();
+      record["confinement_xz"] = s["confinement_xz"].get<double>();
     }
+    node.taylor_deformation = shape.taylor_deformation;
+    node.confinement = shape.confinement;
     node.velocity_ratio = s.at("velocity_ratio").get<double>();
     node.cell_capillary_number = s.at("cell_capillary_number").get<double>();
     node.steady_residual = s.value("residual", nan);

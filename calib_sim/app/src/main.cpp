@@ -6,6 +6,7 @@
 #include <parachute/simapp/CaseRunner.hpp>
 #include <parachute/simapp/CaseSetup.hpp>
 #include <parachute/simapp/SurfaceBuilder.hpp>
+#include <parachute/simapp/SweepStatus.hpp>
 #include <parachute/simapp/Sweep.hpp>
 
 #include <cstdio>
@@ -118,6 +119,10 @@ int main(int argc, char** argv) {
   surf->add_flag("--allow-incomplete", allow_incomplete,
                  "build a preview from an incomplete sweep (named and described as incomplete)");
 
+  std::string status_dir;
+  CLI::App* status = app.add_subcommand("status", "where a sweep folder stands, case by case (read from its files)");
+  status->add_option("dir", status_dir, "sweep folder")->required();
+
   CLI::App* describe = app.add_subcommand("describe", "print a case's lattice set-up without running it");
   describe->add_option("case", case_file, "case file (TOML)")->required();
   describe->add_option("--set", sets, "override a case key, key=value (repeatable)");
@@ -131,6 +136,10 @@ int main(int argc, char** argv) {
   try {
     if (*keys) {
       for (const auto& k : caseSchema()) std::printf("%-32s [%s] %s\n", k.key.c_str(), k.kinds.c_str(), k.help.c_str());
+      return 0;
+    }
+    if (*status) {
+      for (const auto& line : describeSweepProgress(readSweepProgress(status_dir))) std::printf("%s\n", line.c_str());
       return 0;
     }
     if (*describe) {

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 add_executable(parachute_sim_app_test LatticeUnitsTest.cpp CaseConfigTest.cpp SilhouetteTest.cpp
                SteadyStateTest.cpp MeshQualityTest.cpp RunOutputTest.cpp SweepTest.cpp SurfaceBuilderTest.cpp
-               CaseSolversTest.cpp)
+               CaseSolversTest.cpp SweepStatusTest.cpp)
 target_link_libraries(parachute_sim_app_test PRIVATE parachute::sim_app parachute::hdf5 parachute::warnings
                       GTest::gtest_main)
 target_compile_definitions(parachute_sim_app_test PRIVATE

@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include <nlohmann/json_fwd.hpp>
+
 namespace parachute::simapp {
 
 class SurfaceBuildError : public std::runtime_error {
@@ -25,6 +27,17 @@ struct SurfaceBuildReport {
   int unsteady = 0;   ///< finished but not steady (or diverged)
   bool complete() const noexcept { return missing == 0 && unsteady == 0; }
 };
+
+/// A node's shape from a case's summary.json (or progress_shape.json): the x-y view's Ta and
+/// eps, or the means of the x-y and x-z views where the record has both -- the camera sees the
+/// cell from z, but it may have entered turned a quarter turn about its axis, and both are
+/// equally likely. NaN where the record has no Ta.
+struct NodeShape {
+  double taylor_deformation = 0.0;
+  double confinement = 0.0;
+  bool two_views = false;
+};
+NodeShape nodeShapeOf(const nlohmann::json& record);
 
 surface::CalibrationSurface buildSurface(const std::filesystem::path& sweep_dir, bool allow_incomplete,
                                          SurfaceBuildReport* report = nullptr);

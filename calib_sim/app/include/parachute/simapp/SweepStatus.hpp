@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// Where a sweep folder stands, read from its files alone -- DIR/sweep.json, and each case's
+// summary.json, summary-<k>.json (earlier pieces) and progress_shape.json -- so it works while
+// the sweep runs, after it was killed, or on a copy of the folder: `parachute-sim status DIR`.
+//
+// A case is
+//   steady       summary.json meets the duct steady criterion (the surface takes it),
+//   unsteady     summary.json from a piece that hit a limit (`--extend-unsteady` continues it),
+//   diverged     summary.json says so (not retried),
+//   in progress  no summary.json, a progress_shape.json: running now, or interrupted (a sweep
+//                run again resumes it); the files cannot tell which, the time it was written can,
+//   not started  neither.
+// Ta and eps are the surface's node values (nodeShapeOf: the mean of the two views).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace parachute::simapp {
+
+enum class CaseState { not_started, in_progress, steady, unsteady, diverged };
+
+/// "steady", "in progress", ...
+const char* toString(CaseState state) noexcept;
+
+struct CaseProgress {
+  std::string folder;
+  double capillary_number = 0.0;
+  double size_confinement = 0.0;
+  CaseState state = CaseState::not_started;
+  int pieces = 0;                 ///< finished pieces (first piece and extensions)
+  double transits = 0.0;          ///< travelled over all pieces, the running one included
+  double taylor_deformation = 0;  ///< NaN where not known (not started, or an older progress file)
+  double confinement = 0;
+  double velocity_ratio = 0;
+  double residual = 0;            ///< of the latest piece; NaN where not known
+  std::string written_utc;        ///< in progress: when the progress shape was written
+};
+
+struct SweepProgress {
+  std::string name;
+  std::vector<CaseProgress> cases;  ///< size-major, as the grid
+  int count(CaseState state) const noexcept;
+};
+
+/// Reads the folder. Throws CaseError naming the file when DIR has no readable sweep.json or
+/// a case file does not parse.
+SweepProgress readSweepProgress(const std::filesystem::path& dir);
+
+/// A table, one line per case, and a last line of totals with what is left to do.
+std::vector<std::string> describeSweepProgress(const SweepProgress& progress);
+
+}  // namespace parachute::simapp

@@ -1,0 +1,112 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include <parachute/simapp/CaseConfig.hpp>
+#include <parachute/simapp/CaseRunner.hpp>
+#include <parachute/simapp/RunOutput.hpp>
+#include <parachute/simapp/SweepStatus.hpp>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace parachute::simapp {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A sweep folder of 2 sizes x 3 Ca with one case in each state (and one extension running).
+struct SweepFolder {
+  fs::path dir = fs::temp_directory_path() / ("parachute_sweep_status_" + std::to_string(::getpid()));
+  SweepFolder() {
+    fs::remove_all(dir);
+    nlohmann::json cases = nlohmann::json::array();
+    for (int i = 0; i < 6; ++i) {
+      const std::string folder = "case-000" + std::to_string(i);
+      cases.push_back({{"index", i}, {"folder", folder}, {"size_index", i / 3}, {"ca_index", i % 3},
+                       {"capillary_number", 0.2 * (1 + i % 3)}, {"size_confinement", 0.9 + 0.1 * (i / 3)}});
+      fs::create_directories(dir / folder);
+    }
+    writeJsonAtomically(dir / "sweep.json", {{"name", "tiny"}, {"cases", cases}});
+    const nlohmann::json steady = {{"status", "steady"}, {"steady", true}, {"transits", 45.0},
+                                   {"taylor_deformation", 0.20}, {"taylor_deformation_xz", 0.24},
+                                   {"confinement", 0.80}, {"confinement_xz", 0.78}, {"velocity_ratio", 1.5},
+                                   {"residual", 8e-4}, {"steady_observables", kDuctSteadyObservables}};
+    writeJsonAtomically(dir / "case-0000" / "summary.json", steady);
+    nlohmann::json unsteady = steady;
+    unsteady["status"] = "unsteady";
+    unsteady["steady"] = false;
+    unsteady["transits"] = 60.0;
+    unsteady["residual"] = 2e-3;
+    writeJsonAtomically(dir / "case-0001" / "summary.json", unsteady);
+    writeJsonAtomically(dir / "case-0002" / "summary.json", {{"status", "diverged"}, {"steady", false}});
+    writeJsonAtomically(dir / "case-0003" / kProgressShapeFile,
+                        {{"transits", 12.5}, {"written_utc", "2026-12-18T03:00:00Z"}});  // an older file: no Ta
+    // case-0004: an extension under way after a 60-transit first piece.
+    writeJsonAtomically(dir / "case-0004" / "summary-1.json", unsteady);
+    writeJsonAtomically(dir / "case-0004" / kProgressShapeFile,
+                        {{"transits", 8.0}, {"taylor_deformation", 0.30}, {"confinement", 0.9},
+                         {"velocity_ratio", 1.4}, {"residual", 1.5e-3}, {"written_utc", "2026-12-18T03:10:00Z"}});
+    // case-0005: not started.
+  }
+  ~SweepFolder() { fs::remove_all(dir); }
+};
+
+TEST(SweepStatus, TellsEachCasesStateFromTheFolderAlone) {
+  SweepFolder f;
+  const SweepProgress p = readSweepProgress(f.dir);
+  ASSERT_EQ(p.cases.size(), 6u);
+  EXPECT_EQ(p.cases[0].state, CaseState::steady);
+  EXPECT_NEAR(p.cases[0].taylor_deformation, 0.22, 1e-12);  // the surface's node: mean of the views
+  EXPECT_NEAR(p.cases[0].confinement, 0.79, 1e-12);
+  EXPECT_EQ(p.cases[0].pieces, 1);
+  EXPECT_EQ(p.cases[1].state, CaseState::unsteady);
+  EXPECT_DOUBLE_EQ(p.cases[1].transits, 60.0);
+  EXPECT_EQ(p.cases[2].state, CaseState::diverged);
+  EXPECT_TRUE(std::isnan(p.cases[2].taylor_deformation));
+  EXPECT_EQ(p.cases[3].state, CaseState::in_progress);
+  EXPECT_DOUBLE_EQ(p.cases[3].transits, 12.5);
+  EXPECT_TRUE(std::isnan(p.cases[3].taylor_deformation));
+  EXPECT_EQ(p.cases[3].written_utc, "2026-12-18T03:00:00Z");
+  EXPECT_EQ(p.cases[4].state, CaseState::in_progress);
+  EXPECT_EQ(p.cases[4].pieces, 1);
+  EXPECT_DOUBLE_EQ(p.cases[4].transits, 68.0);  // the first piece's 60 and this one's 8
+  EXPECT_NEAR(p.cases[4].taylor_deformation, 0.30, 1e-12);
+  EXPECT_EQ(p.cases[5].state, CaseState::not_started);
+  EXPECT_EQ(p.count(CaseState::in_progress), 2);
+  const auto lines = describeSweepProgress(p);
+  ASSERT_EQ(lines.size(), 8u);
+  EXPECT_NE(lines.back().find("1 steady, 1 unsteady"), std::string::npos) << lines.back();
+  EXPECT_NE(lines.back().find("2 in progress, 1 not started"), std::string::npos) << lines.back();
+  EXPECT_NE(lines[1].find("0.2200"), std::string::npos) << lines[1];
+}
+
+TEST(SweepStatus, AFolderWithoutSweepJsonIsAnErrorNamingIt) {
+  const fs::path empty = fs::temp_directory_path() / ("parachute_no_sweep_" + std::to_string(::getpid()));
+  fs::create_directories(empty);
+  try {
+    readSweepProgress(empty);
+    ADD_FAILURE() << "no error";
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find(empty.string()), std::string::npos) << e.what();
+  }
+  fs::remove_all(empty);
+}
+
+TEST(SweepStatus, AnUnreadableSummaryIsAnErrorNamingTheFile) {
+  SweepFolder f;
+  { std::ofstream(f.dir / "case-0005" / "summary.json") << "{ not json"; }
+  try {
+    readSweepProgress(f.dir);
+    ADD_FAILURE() << "no error";
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("case-0005"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace parachute::simapp
