@@ -120,9 +120,10 @@ void CalibrationSurface::buildTable() {
   const std::size_t n_ca = ca_axis_.size();
   const std::size_t n_size = size_axis_.size();
 
-  // Per size column: the steady nodes in Ca order, cut at the first loss of monotonicity.
+  // Per size column: the steady nodes in Ca order, cut at the first loss of monotonicity, as
+  // curves of u = ln Ca (Steffen: no overshoot, so Ta stays increasing in u).
   struct Column {
-    std::vector<double> ta, eps, ca_cell, vr;
+    std::vector<double> u, ta, eps, vr;
   };
   std::vector<Column> columns(n_size);
   for (std::size_t j = 0; j < n_size; ++j) {
@@ -136,9 +137,9 @@ void CalibrationSurface::buildTable() {
                             "; column cut there");
         break;
       }
+      c.u.push_back(std::log(ca_axis_[i]));
       c.ta.push_back(n.taylor_deformation);
       c.eps.push_back(n.confinement);
-      c.ca_cell.push_back(n.cell_capillary_number);
       c.vr.push_back(n.velocity_ratio);
     }
   }
@@ -166,43 +167,118 @@ void CalibrationSurface::buildTable() {
     eps_axis_[l] = eps_lo + (eps_hi - eps_lo) * static_cast<double>(l) / (kEpsSamples - 1);
   ca_cell_table_.assign(kTaSamples * kEpsSamples, kNaN);
   velocity_ratio_table_.assign(kTaSamples * kEpsSamples, kNaN);
+  // How often a table point was covered by a triangle whose values disagree with the first:
+  // a fold of the map (Ca, size) -> (Ta, eps), where one (Ta, eps) has two answers.
+  std::vector<unsigned char> ambiguous(kTaSamples * kEpsSamples, 0);
 
-  std::vector<MonotoneCurve> eps_of_ta, cac_of_ta, vr_of_ta;
-  for (const Column& c : columns) {
-    eps_of_ta.emplace_back(c.ta, c.eps);
-    cac_of_ta.emplace_back(c.ta, c.ca_cell);
-    vr_of_ta.emplace_back(c.ta, c.vr);
-  }
-
-  std::vector<double> e, cac, vr;
-  for (std::size_t k = 0; k < kTaSamples; ++k) {
-    const double ta = ta_axis_[k];
-    // Walk the size columns; every maximal run of adjacent columns that cover this Ta, with
-    // eps increasing across them, spans a piece of the domain.
-    std::size_t j = 0;
-    while (j < n_size) {
-      e.clear();
-      cac.clear();
-      vr.clear();
-      while (j < n_size) {
-        const double ej = eps_of_ta[j](ta);
-        if (std::isnan(ej) || (!e.empty() && !(ej > e.back()))) break;
-        e.push_back(ej);
-        cac.push_back(cac_of_ta[j](ta));
-        vr.push_back(vr_of_ta[j](ta));
-        ++j;
-      }
-      if (e.size() >= 2) {
-        const MonotoneCurve cac_of_eps(e, cac), vr_of_eps(e, vr);
-        for (std::size_t l = 0; l < kEpsSamples; ++l) {
-          const double v = cac_of_eps(eps_axis_[l]);
-          if (std::isnan(v)) continue;
-          ca_cell_table_[l * kTaSamples + k] = v;
-          velocity_ratio_table_[l * kTaSamples + k] = vr_of_eps(eps_axis_[l]);
+  // The map from parameters to observables between two adjacent columns j, j+1: at u = ln Ca
+  // and a size between theirs, Ta, eps and U_cell/U are interpolated across the sizes from the
+  // columns' curves at that Ca; Ca_cell = Ca * U_cell/U. The table is filled by rasterising
+  // this map on a fine mesh of
+  // parameter quads (two triangles each, linear inside) into the regular (Ta, eps) table, so
+  // the domain is the whole image of the simulated parameter range between the columns, not
+  // only the Ta range that both columns reach.
+  constexpr int kUSteps = 256, kSSteps = 48;
+  const double dta = (ta_hi - ta_lo) / (kTaSamples - 1), deps = (eps_hi - eps_lo) / (kEpsSamples - 1);
+  struct Vertex {
+    double ta, eps, cac, vr;
+  };
+  auto fill = [&](const Vertex& a, const Vertex& b, const Vertex& c) {
+    const double det = (b.ta - a.ta) * (c.eps - a.eps) - (c.ta - a.ta) * (b.eps - a.eps);
+    if (!(std::fabs(det) > 0.0)) return;
+    const double k_lo = std::ceil((std::min({a.ta, b.ta, c.ta}) - ta_lo) / dta);
+    const double k_hi = std::floor((std::max({a.ta, b.ta, c.ta}) - ta_lo) / dta);
+    const double l_lo = std::ceil((std::min({a.eps, b.eps, c.eps}) - eps_lo) / deps);
+    const double l_hi = std::floor((std::max({a.eps, b.eps, c.eps}) - eps_lo) / deps);
+    const double tol = 1e-12;
+    for (double lf = std::max(0.0, l_lo); lf <= std::min<double>(kEpsSamples - 1, l_hi); ++lf) {
+      for (double kf = std::max(0.0, k_lo); kf <= std::min<double>(kTaSamples - 1, k_hi); ++kf) {
+        const double t = ta_axis_[static_cast<std::size_t>(kf)], e = eps_axis_[static_cast<std::size_t>(lf)];
+        const double wb = ((t - a.ta) * (c.eps - a.eps) - (c.ta - a.ta) * (e - a.eps)) / det;
+        const double wc = ((b.ta - a.ta) * (e - a.eps) - (t - a.ta) * (b.eps - a.eps)) / det;
+        const double wa = 1.0 - wb - wc;
+        if (wa < -tol || wb < -tol || wc < -tol) continue;
+        const std::size_t idx = static_cast<std::size_t>(lf) * kTaSamples + static_cast<std::size_t>(kf);
+        const double cac = wa * a.cac + wb * b.cac + wc * c.cac;
+        const double vr = wa * a.vr + wb * b.vr + wc * c.vr;
+        double& slot = ca_cell_table_[idx];
+        if (std::isnan(slot)) {
+          if (!ambiguous[idx]) {
+            slot = cac;
+            velocity_ratio_table_[idx] = vr;
+          }
+        } else if (std::fabs(slot - cac) > 1e-9 * std::fabs(cac)) {
+          ambiguous[idx] = 1;  // covered twice with different answers: a fold
         }
       }
-      if (e.empty()) ++j;  // this column does not cover Ta: skip it
     }
+  };
+
+  std::vector<MonotoneCurve> ta_of_u, eps_of_u, vr_of_u;
+  for (const Column& c : columns) {
+    ta_of_u.emplace_back(c.u, c.ta);
+    eps_of_u.emplace_back(c.u, c.eps);
+    vr_of_u.emplace_back(c.u, c.vr);
+  }
+  auto covers = [&](std::size_t j, double u) {
+    const Column& c = columns[j];
+    return c.u.size() >= 2 && u >= c.u.front() && u <= c.u.back();
+  };
+  std::vector<Vertex> row0(kSSteps + 1), row1(kSSteps + 1);
+  std::vector<double> run_size, run_ta, run_eps, run_vr;
+  for (std::size_t j = 0; j + 1 < n_size; ++j) {
+    const Column &c0 = columns[j], &c1 = columns[j + 1];
+    if (c0.u.size() < 2 || c1.u.size() < 2) continue;
+    const double u_lo = std::max(c0.u.front(), c1.u.front()), u_hi = std::min(c0.u.back(), c1.u.back());
+    if (!(u_hi > u_lo)) continue;
+    // At one Ca, across the sizes: Steffen through the run of adjacent columns around j, j+1
+    // that reach this Ca (linear with only the two), evaluated between sizes j and j+1.
+    auto rowAt = [&](double u, std::vector<Vertex>& row) {
+      std::size_t first = j, last = j + 1;
+      while (first > 0 && covers(first - 1, u)) --first;
+      while (last + 1 < n_size && covers(last + 1, u)) ++last;
+      run_size.clear();
+      run_ta.clear();
+      run_eps.clear();
+      run_vr.clear();
+      for (std::size_t r = first; r <= last; ++r) {
+        run_size.push_back(size_axis_[r]);
+        run_ta.push_back(ta_of_u[r](u));
+        run_eps.push_back(eps_of_u[r](u));
+        run_vr.push_back(vr_of_u[r](u));
+      }
+      const MonotoneCurve ta(run_size, run_ta), eps(run_size, run_eps), vr(run_size, run_vr);
+      for (int m = 0; m <= kSSteps; ++m) {
+        const double f = static_cast<double>(m) / kSSteps;
+        // The end points exactly at the columns (no rounding past the curves' ends).
+        const double sz = m == kSSteps ? size_axis_[j + 1] : size_axis_[j] + f * (size_axis_[j + 1] - size_axis_[j]);
+        const double v = vr(sz);
+        row[static_cast<std::size_t>(m)] = {ta(sz), eps(sz), std::exp(u) * v, v};
+      }
+    };
+    rowAt(u_lo, row0);
+    for (int q = 1; q <= kUSteps; ++q) {
+      // The last row exactly at u_hi (the curves are NaN beyond their last node).
+      const double u = q == kUSteps ? u_hi : u_lo + (u_hi - u_lo) * static_cast<double>(q) / kUSteps;
+      rowAt(u, row1);
+      for (int m = 0; m < kSSteps; ++m) {
+        const auto mm = static_cast<std::size_t>(m);
+        fill(row0[mm], row0[mm + 1], row1[mm + 1]);
+        fill(row0[mm], row1[mm + 1], row1[mm]);
+      }
+      std::swap(row0, row1);
+    }
+  }
+  std::size_t folded = 0;
+  for (std::size_t i = 0; i < ambiguous.size(); ++i) {
+    if (!ambiguous[i]) continue;
+    ca_cell_table_[i] = velocity_ratio_table_[i] = kNaN;
+    ++folded;
+  }
+  if (folded > 0) {
+    warnings_.push_back(std::to_string(folded) +
+                        " table points where two parameter points give the same (Ta, eps) (a fold); left out of "
+                        "the domain");
   }
 }
 

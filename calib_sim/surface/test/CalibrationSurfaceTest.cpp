@@ -3,6 +3,7 @@
 #include <hdf5.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -97,6 +98,77 @@ TEST(CalibrationSurface, CutsAColumnWhereTaStopsRisingAndSaysSo) {
   const auto cut = CalibrationSurface::fromNodes(base.capillaryAxis(), base.sizeAxis(), nodes, {});
   ASSERT_EQ(cut.warnings().size(), 1u);
   EXPECT_NE(cut.warnings()[0].find("does not rise"), std::string::npos);
+}
+
+// A grid like the simulator's (8 log-spaced Ca x 4 sizes) where Ta depends on the size far more
+// strongly than on Ca, as in the simulated parachutes (+41 % from size 0.9 to 0.98 at Ca 0.66):
+// adjacent columns then share only part of their Ta range.
+struct SteepModel {
+  double taylor(double ca, double s) const { return 0.5 * std::pow(s, 4.0) * ca / (ca + 0.35); }
+  double confinement(double ca, double s) const { return 0.8 * s * (1.0 + 0.1 * taylor(ca, s)); }
+  double velocityRatio(double ca, double s) const { return 1.55 - 0.25 * (s - 0.9) + 0.02 * ca; }
+};
+
+CalibrationSurface steepSurface(const SteepModel& m, std::vector<double>* ca_out = nullptr) {
+  std::vector<double> ca, size = {0.9, 0.98, 1.06, 1.14};
+  for (int i = 0; i < 8; ++i) ca.push_back(0.2 * std::pow(8.0, i / 7.0));
+  std::vector<SurfaceNode> nodes;
+  for (double s : size) {
+    for (double c : ca) {
+      SurfaceNode n;
+      n.capillary_number = c;
+      n.size_confinement = s;
+      n.confinement = m.confinement(c, s);
+      n.taylor_deformation = m.taylor(c, s);
+      n.velocity_ratio = m.velocityRatio(c, s);
+      n.cell_capillary_number = c * n.velocity_ratio;
+      n.steady = true;
+      nodes.push_back(n);
+    }
+  }
+  if (ca_out) *ca_out = ca;
+  return CalibrationSurface::fromNodes(ca, size, nodes, {});
+}
+
+TEST(CalibrationSurface, CoversTheParameterRangeBetweenColumnsWhereTaDependsStronglyOnSize) {
+  const SteepModel m;
+  const auto surface = steepSurface(m);
+  EXPECT_TRUE(surface.warnings().empty());
+  // Parameter points between the columns, including low Ca, where the cell's Ta lies below
+  // the next larger column's smallest Ta (Ta(0.25, 0.94) < Ta(0.2, 0.98)): the look-up answers
+  // there, and recovers Ca_cell.
+  ASSERT_LT(m.taylor(0.25, 0.94), m.taylor(0.2, 0.98));
+  double worst = 0.0;
+  for (double s : {0.92, 0.94, 0.96, 1.0, 1.02, 1.1}) {
+    for (double ca : {0.22, 0.25, 0.3, 0.5, 0.9, 1.3, 1.5}) {
+      const auto q = surface.cellCapillaryNumber(m.taylor(ca, s), m.confinement(ca, s));
+      ASSERT_EQ(q.status, LookupStatus::ok) << "Ca " << ca << " size " << s;
+      const double exact = ca * m.velocityRatio(ca, s);
+      worst = std::max(worst, std::fabs(q.cell_capillary_number / exact - 1.0));
+      EXPECT_NEAR(q.cell_capillary_number, exact, 0.03 * exact) << "Ca " << ca << " size " << s;
+      EXPECT_NEAR(q.velocity_ratio, m.velocityRatio(ca, s), 2e-3) << "Ca " << ca << " size " << s;
+    }
+  }
+  std::printf("steep surface: worst relative Ca_cell error between the nodes %.4f\n", worst);
+  // Beyond the simulated Ca range at a size: outside, never extrapolated.
+  EXPECT_EQ(surface.cellCapillaryNumber(m.taylor(0.15, 0.94), m.confinement(0.15, 0.94)).status,
+            LookupStatus::outside_domain);
+  EXPECT_EQ(surface.cellCapillaryNumber(m.taylor(1.9, 1.0), m.confinement(1.9, 1.0)).status,
+            LookupStatus::outside_domain);
+}
+
+TEST(CalibrationSurface, LeavesOutAFoldWhereTwoParameterPointsLookAlike) {
+  // The measured eps of the third size falls back below the second's at high Ca: between them
+  // the map (Ca, size) -> (Ta, eps) folds over, and there (Ta, eps) does not tell Ca apart.
+  const SteepModel m;
+  std::vector<double> ca;
+  const auto base = steepSurface(m, &ca);
+  auto nodes = base.nodes();
+  for (std::size_t i = 4; i < 8; ++i) nodes[2 * 8 + i].confinement = nodes[1 * 8 + i].confinement - 0.01;
+  const auto folded = CalibrationSurface::fromNodes(base.capillaryAxis(), base.sizeAxis(), nodes, {});
+  bool said = false;
+  for (const auto& w : folded.warnings()) said = said || w.find("fold") != std::string::npos;
+  EXPECT_TRUE(said);
 }
 
 TEST(CalibrationSurface, RejectsAxesThatDoNotIncrease) {
