@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <exception>
 #include <optional>
@@ -503,7 +504,20 @@ Pipeline::Pipeline(const PipelineConfig& config, camera::Camera& camera, const s
   config_.validate();
   const auto [w, h] = cameraFrameSize(camera);
   config_.validateForFrame(w, h);
+  bool ring_capped = false;
+  if (config_.ring.slot_count == 0) {
+    const auto slot_bytes = static_cast<std::size_t>(std::max(w, config_.ring.max_frame_width_px)) *
+                            static_cast<std::size_t>(std::max(h, config_.ring.max_frame_height_px)) * sizeof(std::uint16_t);
+    config_.ring.slot_count =
+        autoSlotCount(camera.info().live, camera.settings().frame_rate_hz, slot_bytes, &ring_capped);
+  }
   impl_ = std::make_unique<Impl>(config_, camera, surface, publisher, w, h);
+  if (ring_capped) {
+    impl_->warnings.push_back("ring.slot_count = 0 (automatic): " + std::to_string(config_.ring.slot_count) +
+                              " slots, the most that 1 GiB holds, are less than " +
+                              std::to_string(static_cast<int>(kLiveRingSeconds * 1000)) + " ms of frames at " +
+                              std::to_string(camera.settings().frame_rate_hz) + " Hz; a stall that long drops frames");
+  }
   if (!impl_->shape_warning.empty()) impl_->warnings.push_back(impl_->shape_warning);
   const double cam_px = camera.info().pixel_size_um;
   if (cam_px > 0 && std::abs(cam_px - config_.geometry.pixel_size_um) > 0.01 * config_.geometry.pixel_size_um) {

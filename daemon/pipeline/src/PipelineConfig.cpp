@@ -101,12 +101,23 @@ void PipelineConfig::validate() const {
   requirePositive("measurement.max_lateral_offset_um", m.max_lateral_offset_um);
   requirePositive("measurement.viscosity_mPa_s", m.viscosity_mPa_s);
 
-  requireRange("ring.slot_count", ring.slot_count, 2, 65536);
+  if (ring.slot_count != 0) requireRange("ring.slot_count", ring.slot_count, 2, 65536);
   requireRange("ring.max_frame_width_px", ring.max_frame_width_px, 0, 1 << 16);
   requireRange("ring.max_frame_height_px", ring.max_frame_height_px, 0, 1 << 16);
   requirePositive("status_interval_s", status_interval_s);
   requireRange("realtime_priority", realtime_priority, 0, 98);
   requireRange("analysis_threads", analysis_threads, 1, 2);
+}
+
+int autoSlotCount(bool live, double frame_rate_hz, std::size_t slot_bytes, bool* capped) noexcept {
+  if (capped) *capped = false;
+  if (!live || !(frame_rate_hz > 0.0)) return kAutoRingMinSlots;
+  const double wanted = std::ceil(kLiveRingSeconds * frame_rate_hz);
+  const double by_memory = slot_bytes > 0 ? std::floor(static_cast<double>(kAutoRingMaxBytes) / static_cast<double>(slot_bytes))
+                                          : 65536.0;
+  const double bound = std::min(65536.0, by_memory);
+  if (wanted > bound && capped) *capped = true;
+  return static_cast<int>(std::max<double>(kAutoRingMinSlots, std::min(wanted, bound)));
 }
 
 void PipelineConfig::validateForFrame(int frame_width_px, int frame_height_px) const {

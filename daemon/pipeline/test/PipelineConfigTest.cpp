@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 
@@ -35,6 +36,28 @@ TEST(PipelineConfig, AcceptsOneOrTwoAnalysisThreadsOnly) {
   EXPECT_NE(messageOf(c).find("analysis_threads = 3"), std::string::npos) << messageOf(c);
   c.analysis_threads = 2;
   EXPECT_EQ(messageOf(c), "");
+}
+
+TEST(PipelineConfig, TheRingIsAutomaticByDefaultAndOneSlotIsRefused) {
+  PipelineConfig c;
+  EXPECT_EQ(c.ring.slot_count, 0);
+  c.ring.slot_count = 1;
+  EXPECT_NE(messageOf(c).find("ring.slot_count = 1"), std::string::npos) << messageOf(c);
+  c.ring.slot_count = 2;
+  EXPECT_EQ(messageOf(c), "");
+}
+
+TEST(PipelineConfig, AnAutomaticRingHoldsTwoHundredMillisecondsOfALiveCamera) {
+  const std::size_t standard = 2048 * 48 * 2;  // bytes per slot, the standard workload
+  bool capped = true;
+  EXPECT_EQ(autoSlotCount(true, 10000.0, standard, &capped), 2000);
+  EXPECT_FALSE(capped);
+  EXPECT_EQ(autoSlotCount(true, 20000.0, standard), 4000);
+  EXPECT_EQ(autoSlotCount(true, 100.0, standard), kAutoRingMinSlots);  // 20 frames: the floor
+  EXPECT_EQ(autoSlotCount(false, 10000.0, standard), kAutoRingMinSlots);  // replay never drops
+  // Large frames: the memory bound, and the caller is told.
+  EXPECT_EQ(autoSlotCount(true, 10000.0, std::size_t{4} << 20, &capped), 256);
+  EXPECT_TRUE(capped);
 }
 
 TEST(PipelineConfig, RejectsARealtimePriorityOutsideTheFifoRange) {

@@ -189,6 +189,19 @@ TEST(Pipeline, ReplayNeverDropsAndMeasuresEveryCellThatCrossedTheSteadyRegion) {
   EXPECT_NEAR(g.axis_y_px, 24.0, 0.6);
 }
 
+TEST(Pipeline, AnAutomaticRingIsSizedForTheSource) {
+  PipelineConfig c = testConfig();
+  c.ring.slot_count = 0;
+  Collector pub;
+  DrawnCamera live(/*live*/ true, 10, 1, 40, 5.0);
+  const Pipeline p_live(c, live, analytic(), pub);
+  EXPECT_EQ(p_live.status().queue_capacity,
+            static_cast<std::int32_t>(std::ceil(kLiveRingSeconds * live.settings().frame_rate_hz)));
+  DrawnCamera replay(/*live*/ false, 10, 1, 40, 5.0);
+  const Pipeline p_replay(c, replay, analytic(), pub);
+  EXPECT_EQ(p_replay.status().queue_capacity, static_cast<std::int32_t>(kAutoRingMinSlots));
+}
+
 TEST(Pipeline, ALiveSourceDropsFramesWhenTheRingIsFullAndTheCountersAddUp) {
   DrawnCamera cam(/*live*/ true, 1500, 6, 40, 5.0);
   Collector pub;

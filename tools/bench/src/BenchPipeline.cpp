@@ -201,7 +201,8 @@ int runPacedLive(const Args& a, const surface::CalibrationSurface& surf) {
   std::printf("parachute-bench-pipeline --paced-live: %s; %lld frames at %.0f frames/s (%.0f s), ring %d slots, "
               "camera queue %d frames\n",
               a.workload.describe().c_str(), static_cast<long long>(o.frames), o.paced_rate_hz, a.seconds,
-              o.ring_slots, o.driver_buffer_frames);
+              o.ringSlots(a.workload.width_px, a.workload.height_px),
+              o.driverBufferFrames(a.workload.width_px, a.workload.height_px));
   std::printf("machine: %s, %u CPUs, load %s\n", cpuModel().c_str(), std::thread::hardware_concurrency(),
               loadAverage().c_str());
   std::fflush(stdout);
@@ -398,7 +399,7 @@ int main(int argc, char** argv) {
   app.add_option("--frames", a.run.frames, "frames through the pipeline (and the yardsticks)")->capture_default_str();
   app.add_option("--reference-frames", a.reference_frames, "frames through the OpenCV reference (default: --frames)");
   app.add_flag("!--no-reference", a.reference, "skip the OpenCV reference");
-  app.add_option("--ring-slots", a.run.ring_slots, "pipeline ring slots")->capture_default_str();
+  app.add_option("--ring-slots", a.run.ring_slots, "pipeline ring slots (0: automatic, as the daemon)")->capture_default_str();
   app.add_flag("--copy-frames", a.run.copy_frames,
                "the camera copies each frame into a ring slot (default: lends it, zero-copy)");
   app.add_option("--analysis-threads", a.run.analysis_threads,
@@ -407,7 +408,7 @@ int main(int argc, char** argv) {
                "standard run: the pipeline once more with the other camera mode (copying / lending)");
   std::string ring_slot;
   app.add_option("--ring-slot", ring_slot, "ring slot capacity WxH px (default: the frame size)");
-  app.add_option("--camera-queue", a.run.driver_buffer_frames, "paced camera's own frame queue")->capture_default_str();
+  app.add_option("--camera-queue", a.run.driver_buffer_frames, "paced camera's own frame queue (0: as deep as the automatic ring)")->capture_default_str();
   app.add_option("--realtime-priority", a.run.realtime_priority,
                  "paced runs: SCHED_FIFO priority of the pipeline threads, 0 = normal scheduling")->capture_default_str();
   app.add_flag("!--no-lcm", a.run.lcm, "no LCM sink");

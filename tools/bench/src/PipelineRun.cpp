@@ -97,14 +97,30 @@ double residentMb() noexcept {
   return static_cast<double>(pages_resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1e6;
 }
 
+int PipelineRunOptions::ringSlots(int w, int h) const noexcept {
+  if (ring_slots != 0) return ring_slots;
+  const auto slot_bytes = static_cast<std::size_t>(std::max(w, ring_slot_width_px)) *
+                          static_cast<std::size_t>(std::max(h, ring_slot_height_px)) * sizeof(std::uint16_t);
+  return pipeline::autoSlotCount(paced_rate_hz > 0, paced_rate_hz, slot_bytes);
+}
+
+int PipelineRunOptions::driverBufferFrames(int w, int h) const noexcept {
+  if (driver_buffer_frames != 0) return driver_buffer_frames;
+  PipelineRunOptions automatic = *this;
+  automatic.ring_slots = 0;
+  return automatic.ringSlots(w, h);
+}
+
 void PipelineRunOptions::validate(int w, int h) const {
   if (frames < 1) throw std::invalid_argument("--frames = " + std::to_string(frames) + ": must be >= 1");
   if (realtime_priority < 0 || realtime_priority > 98)
     throw std::invalid_argument("--realtime-priority = " + std::to_string(realtime_priority) + ": must be in [0, 98]");
   if (analysis_threads < 1 || analysis_threads > 2)
     throw std::invalid_argument("--analysis-threads = " + std::to_string(analysis_threads) + ": must be 1 or 2");
-  if (ring_slots < 2 || ring_slots > 65536)
-    throw std::invalid_argument("--ring-slots = " + std::to_string(ring_slots) + ": must be in [2, 65536]");
+  if (ring_slots != 0 && (ring_slots < 2 || ring_slots > 65536))
+    throw std::invalid_argument("--ring-slots = " + std::to_string(ring_slots) + ": must be 0 (automatic) or in [2, 65536]");
+  if (driver_buffer_frames < 0)
+    throw std::invalid_argument("--camera-queue = " + std::to_string(driver_buffer_frames) + ": must be 0 (automatic) or >= 1");
   if ((ring_slot_width_px > 0 && w > ring_slot_width_px) || (ring_slot_height_px > 0 && h > ring_slot_height_px))
     throw std::invalid_argument("--ring-slot = " + std::to_string(ring_slot_width_px) + "x" +
                                 std::to_string(ring_slot_height_px) + ": the workload's " + std::to_string(w) +
@@ -125,7 +141,7 @@ void checkSinks(const PipelineRunOptions& o) {
 PipelineRunResult runPipeline(std::shared_ptr<const FrameBlock> block, const surface::CalibrationSurface& surface,
                               const PipelineRunOptions& o) {
   o.validate(block->width, block->height);
-  MemoryCamera cam(block, o.frames, o.paced_rate_hz, o.driver_buffer_frames, !o.copy_frames);
+  MemoryCamera cam(block, o.frames, o.paced_rate_hz, o.driverBufferFrames(block->width, block->height), !o.copy_frames);
 
   pipeline::PipelineConfig cfg;
   cfg.ring.slot_count = o.ring_slots;

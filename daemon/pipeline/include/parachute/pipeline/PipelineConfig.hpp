@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
+#include <cstddef>
 // Configuration of the measurement pipeline: one plain struct, defaults for the paper's set-up
 // (20x/0.95 NA on a 6.5 um sCMOS = 0.325 um/px, 7 um square channel, PBS at room temperature).
 //
@@ -107,11 +108,27 @@ struct MeasurementConfig {
 };
 
 struct RingConfig {
-  int slot_count = 64;        ///< preallocated frame slots; in [2, 65536]
+  /// Preallocated frame slots: in [2, 65536], or 0 = automatic (autoSlotCount): 64 for replay,
+  /// and for a live camera enough for kLiveRingSeconds of frames at its frame rate.
+  int slot_count = 0;
   /// Slot capacity in px; 0 = the camera's ROI (or sensor) size at start.
   int max_frame_width_px = 0;
   int max_frame_height_px = 0;
 };
+
+/// How much of a live camera's stream an automatic ring holds. On the project's 2-core VM one
+/// pipeline thread stood still for 101-107 ms in most 60-s runs; 200 ms of ring lost nothing
+/// at 10 kHz (docs/performance.md, session 6).
+inline constexpr double kLiveRingSeconds = 0.2;
+/// The slots an automatic ring never goes below, and the memory it never goes above.
+inline constexpr int kAutoRingMinSlots = 64;
+inline constexpr std::size_t kAutoRingMaxBytes = std::size_t{1} << 30;
+
+/// The automatic slot count: kAutoRingMinSlots for replay (back-pressure: no frame is dropped
+/// whatever the ring's depth); for a live source ceil(kLiveRingSeconds * frame_rate_hz) slots,
+/// at least kAutoRingMinSlots and at most what kAutoRingMaxBytes holds at `slot_bytes` per
+/// slot (and 65536). Sets *capped when the memory bound cut it short of kLiveRingSeconds.
+int autoSlotCount(bool live, double frame_rate_hz, std::size_t slot_bytes, bool* capped = nullptr) noexcept;
 
 struct PipelineConfig {
   GeometryConfig geometry;

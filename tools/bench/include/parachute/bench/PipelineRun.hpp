@@ -21,8 +21,14 @@ namespace parachute::bench {
 struct PipelineRunOptions {
   std::int64_t frames = 20000;
   double paced_rate_hz = 0;          ///< 0: full speed (replay, back-pressure); > 0: live, paced
-  int driver_buffer_frames = 64;     ///< paced: the camera's own queue
-  int ring_slots = 64;
+  /// Paced: the camera's own queue (a driver's buffer count); 0 = as deep as the automatic ring
+  /// (pipeline::autoSlotCount), since a driver is given its buffers the same way.
+  int driver_buffer_frames = 0;
+  int ring_slots = 0;                ///< PipelineConfig ring.slot_count; 0 = automatic
+  /// The camera queue this run uses (driver_buffer_frames, or the automatic depth).
+  int driverBufferFrames(int width_px, int height_px) const noexcept;
+  /// The ring slots the pipeline will use (ring_slots, or pipeline::autoSlotCount).
+  int ringSlots(int width_px, int height_px) const noexcept;
   /// false (default): the camera lends each block frame to the ring (zero-copy, as a driver
   /// whose DMA buffers hold the frames); true: it copies each frame into a ring slot.
   bool copy_frames = false;
