@@ -147,14 +147,9 @@ std::string advanceGuarded(coupling::CoupledSolver& solver, long n, bool walls_y
 
 // Mean velocity of the empty lattice duct for a body force (x-invariant: one slice suffices).
 double emptyDuctMeanVelocity(const CaseSetup& s, double body_force, long* steps_out) {
-  lbm::LatticeConfig cfg;
+  lbm::LatticeConfig cfg = latticeOf(s, lbm::Geometry::duct, 1);
   cfg.nx = 1;
-  cfg.ny = s.ny;
-  cfg.nz = s.nz;
-  cfg.geometry = lbm::Geometry::duct;
-  cfg.tau = s.tau;
   cfg.body_force_x = body_force;
-  cfg.threads = 1;
   lbm::FluidSolver f(cfg);
   const double nu = cfg.viscosity();
   const long chunk = std::max<long>(10, std::lround(0.02 * s.ny * s.ny / nu));
@@ -485,14 +480,8 @@ nlohmann::json runCapsuleShear(const CaseSetup& s, const fs::path& out, const Ru
   membrane::TriangleMesh initial = reference;
   membrane::translateMesh(initial, 0.5 * (s.nx - 1), 0.5 * (s.ny - 1), 0.5 * (s.nz - 1));
   membrane::MembraneModel model(reference, membraneParameters(s));
-  lbm::LatticeConfig lattice;
-  lattice.nx = s.nx;
-  lattice.ny = s.ny;
-  lattice.nz = s.nz;
-  lattice.geometry = lbm::Geometry::shear_planes;
-  lattice.tau = s.tau;
+  lbm::LatticeConfig lattice = latticeOf(s, lbm::Geometry::shear_planes, o.threads);
   lattice.wall_velocity = s.velocity_lu;
-  lattice.threads = o.threads;
   coupling::CouplingConfig cc;
   cc.kernel_points = c.lattice.kernel_points;
   cc.viscosity_ratio = c.viscosity_ratio;
@@ -639,14 +628,8 @@ nlohmann::json runDuctPoiseuille(const CaseSetup& s, const fs::path& out, const 
   const CaseConfig& c = s.config;
   const auto t0 = Clock::now();
   nlohmann::json summary = baseSummary(s);
-  lbm::LatticeConfig cfg;
-  cfg.nx = s.nx;
-  cfg.ny = s.ny;
-  cfg.nz = s.nz;
-  cfg.geometry = lbm::Geometry::duct;
-  cfg.tau = s.tau;
+  lbm::LatticeConfig cfg = latticeOf(s, lbm::Geometry::duct, o.threads);
   cfg.body_force_x = s.body_force_lu;
-  cfg.threads = o.threads;
   lbm::FluidSolver f(cfg);
   const double nu = cfg.viscosity();
   const double viscous_steps = s.ny * s.ny / nu;

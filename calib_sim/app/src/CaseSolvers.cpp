@@ -31,6 +31,17 @@ membrane::MembraneParameters membraneParameters(const CaseSetup& s) {
   return p;
 }
 
+lbm::LatticeConfig latticeOf(const CaseSetup& s, lbm::Geometry geometry, int threads) {
+  lbm::LatticeConfig lattice;
+  lattice.nx = s.nx;
+  lattice.ny = s.ny;
+  lattice.nz = s.nz;
+  lattice.geometry = geometry;
+  lattice.tau = s.tau;
+  lattice.threads = threads;
+  return lattice;
+}
+
 membrane::TriangleMesh restingDuctCell(const CaseSetup& s) {
   return membrane::makeBiconcaveCell(s.mesh_subdivisions, s.cell_radius_lu);
 }
@@ -50,14 +61,8 @@ membrane::TriangleMesh enteringDuctCell(const CaseSetup& s, const membrane::Tria
 coupling::CoupledSolver makeDuctSolver(const CaseSetup& s, const membrane::TriangleMesh& resting,
                                        membrane::TriangleMesh initial, double body_force_lu, int threads) {
   const CaseConfig& c = s.config;
-  lbm::LatticeConfig lattice;
-  lattice.nx = s.nx;
-  lattice.ny = s.ny;
-  lattice.nz = s.nz;
-  lattice.geometry = lbm::Geometry::duct;
-  lattice.tau = s.tau;
+  lbm::LatticeConfig lattice = latticeOf(s, lbm::Geometry::duct, threads);
   lattice.body_force_x = body_force_lu;
-  lattice.threads = threads;
   coupling::CouplingConfig cc;
   cc.kernel_points = c.lattice.kernel_points;
   cc.viscosity_ratio = c.viscosity_ratio;

@@ -95,14 +95,8 @@ simapp::CaseSetup loadSetup(const Options& o) {
 
 // The fluid alone on the case's lattice: its tau and the series force for its U.
 lbm::LatticeConfig ductConfig(const simapp::CaseSetup& s, int threads, lbm::Kernel kernel) {
-  lbm::LatticeConfig c;
-  c.nx = s.nx;
-  c.ny = s.ny;
-  c.nz = s.nz;
-  c.geometry = lbm::Geometry::duct;
-  c.tau = s.tau;
+  lbm::LatticeConfig c = simapp::latticeOf(s, lbm::Geometry::duct, threads);
   c.body_force_x = s.body_force_lu;
-  c.threads = threads;
   c.kernel = kernel;
   return c;
 }

@@ -109,25 +109,14 @@ struct SteepModel {
   double velocityRatio(double ca, double s) const { return 1.55 - 0.25 * (s - 0.9) + 0.02 * ca; }
 };
 
-CalibrationSurface steepSurface(const SteepModel& m, std::vector<double>* ca_out = nullptr) {
+CalibrationSurface steepSurface(const SteepModel& m) {
   std::vector<double> ca, size = {0.9, 0.98, 1.06, 1.14};
   for (int i = 0; i < 8; ++i) ca.push_back(0.2 * std::pow(8.0, i / 7.0));
-  std::vector<SurfaceNode> nodes;
-  for (double s : size) {
-    for (double c : ca) {
-      SurfaceNode n;
-      n.capillary_number = c;
-      n.size_confinement = s;
-      n.confinement = m.confinement(c, s);
-      n.taylor_deformation = m.taylor(c, s);
-      n.velocity_ratio = m.velocityRatio(c, s);
-      n.cell_capillary_number = c * n.velocity_ratio;
-      n.steady = true;
-      nodes.push_back(n);
-    }
-  }
-  if (ca_out) *ca_out = ca;
-  return CalibrationSurface::fromNodes(ca, size, nodes, {});
+  SteadyStateFunctions f;
+  f.taylor = [&m](double c, double s) { return m.taylor(c, s); };
+  f.confinement = [&m](double c, double s) { return m.confinement(c, s); };
+  f.velocity_ratio = [&m](double c, double s) { return m.velocityRatio(c, s); };
+  return surfaceFromFunctions(ca, size, f, {});
 }
 
 TEST(CalibrationSurface, CoversTheParameterRangeBetweenColumnsWhereTaDependsStronglyOnSize) {
@@ -161,8 +150,7 @@ TEST(CalibrationSurface, LeavesOutAFoldWhereTwoParameterPointsLookAlike) {
   // The measured eps of the third size falls back below the second's at high Ca: between them
   // the map (Ca, size) -> (Ta, eps) folds over, and there (Ta, eps) does not tell Ca apart.
   const SteepModel m;
-  std::vector<double> ca;
-  const auto base = steepSurface(m, &ca);
+  const auto base = steepSurface(m);
   auto nodes = base.nodes();
   for (std::size_t i = 4; i < 8; ++i) nodes[2 * 8 + i].confinement = nodes[1 * 8 + i].confinement - 0.01;
   const auto folded = CalibrationSurface::fromNodes(base.capillaryAxis(), base.sizeAxis(), nodes, {});

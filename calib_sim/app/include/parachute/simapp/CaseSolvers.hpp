@@ -7,6 +7,7 @@
 // All values are lattice units (dx = dt = rho = 1), as CaseSetup holds them.
 // Thread safety: plain functions of their arguments.
 #include <parachute/coupling/CoupledSolver.hpp>
+#include <parachute/lbm/LatticeConfig.hpp>
 #include <parachute/membrane/MembraneModel.hpp>
 #include <parachute/membrane/TriangleMesh.hpp>
 #include <parachute/simapp/CaseSetup.hpp>
@@ -22,6 +23,10 @@ membrane::BendingScheme bendingScheme(const std::string& name);
 
 /// The membrane law, moduli and bending scheme of the case (any kind with a membrane).
 membrane::MembraneParameters membraneParameters(const CaseSetup& setup);
+
+/// The case's lattice: nx, ny, nz, tau of the setup, the given geometry and OpenMP threads (no
+/// force, walls at rest; the caller adds what its case drives the flow with).
+lbm::LatticeConfig latticeOf(const CaseSetup& setup, lbm::Geometry geometry, int threads);
 
 /// rbc_duct: the resting Evans-Fung disc (axis z) of radius setup.cell_radius_lu about the
 /// origin, with setup.mesh_subdivisions: the membrane's reference state.

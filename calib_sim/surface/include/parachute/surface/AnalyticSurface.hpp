@@ -10,6 +10,7 @@
 //   eps(Ca, s) = s * (1 + eps_growth * Ta)
 //   Ca_cell    = Ca * U_cell/U
 
+#include <functional>
 #include <vector>
 
 #include "parachute/surface/CalibrationSurface.hpp"
@@ -33,5 +34,15 @@ struct AnalyticSurfaceModel {
 
 /// Builds the surface of `model` with every node steady. Deterministic.
 CalibrationSurface makeAnalyticSurface(const AnalyticSurfaceModel& model = {});
+
+/// The functions of a model of the steady state over (Ca, s): Ta, eps, U_cell/U.
+struct SteadyStateFunctions {
+  std::function<double(double ca, double s)> taylor, confinement, velocity_ratio;
+};
+
+/// A surface whose every node is the functions' value at the grid point (steady, residual 0):
+/// the grid is `capillary_axis` x `size_axis`, Ca_cell = Ca * U_cell/U.
+CalibrationSurface surfaceFromFunctions(std::vector<double> capillary_axis, std::vector<double> size_axis,
+                                        const SteadyStateFunctions& f, SurfaceProvenance provenance);
 
 }  // namespace parachute::surface
