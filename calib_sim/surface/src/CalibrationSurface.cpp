@@ -186,19 +186,22 @@ void CalibrationSurface::buildTable() {
   auto fill = [&](const Vertex& a, const Vertex& b, const Vertex& c) {
     const double det = (b.ta - a.ta) * (c.eps - a.eps) - (c.ta - a.ta) * (b.eps - a.eps);
     if (!(std::fabs(det) > 0.0)) return;
-    const double k_lo = std::ceil((std::min({a.ta, b.ta, c.ta}) - ta_lo) / dta);
-    const double k_hi = std::floor((std::max({a.ta, b.ta, c.ta}) - ta_lo) / dta);
-    const double l_lo = std::ceil((std::min({a.eps, b.eps, c.eps}) - eps_lo) / deps);
-    const double l_hi = std::floor((std::max({a.eps, b.eps, c.eps}) - eps_lo) / deps);
+    // The table samples inside the triangle's bounding box.
+    auto first = [](double v) { return std::max(0, static_cast<int>(std::ceil(v))); };
+    auto last = [](double v, std::size_t n) { return std::min(static_cast<int>(n) - 1, static_cast<int>(std::floor(v))); };
+    const int k_lo = first((std::min({a.ta, b.ta, c.ta}) - ta_lo) / dta);
+    const int k_hi = last((std::max({a.ta, b.ta, c.ta}) - ta_lo) / dta, kTaSamples);
+    const int l_lo = first((std::min({a.eps, b.eps, c.eps}) - eps_lo) / deps);
+    const int l_hi = last((std::max({a.eps, b.eps, c.eps}) - eps_lo) / deps, kEpsSamples);
     const double tol = 1e-12;
-    for (double lf = std::max(0.0, l_lo); lf <= std::min<double>(kEpsSamples - 1, l_hi); ++lf) {
-      for (double kf = std::max(0.0, k_lo); kf <= std::min<double>(kTaSamples - 1, k_hi); ++kf) {
-        const double t = ta_axis_[static_cast<std::size_t>(kf)], e = eps_axis_[static_cast<std::size_t>(lf)];
+    for (int l = l_lo; l <= l_hi; ++l) {
+      for (int k = k_lo; k <= k_hi; ++k) {
+        const double t = ta_axis_[static_cast<std::size_t>(k)], e = eps_axis_[static_cast<std::size_t>(l)];
         const double wb = ((t - a.ta) * (c.eps - a.eps) - (c.ta - a.ta) * (e - a.eps)) / det;
         const double wc = ((b.ta - a.ta) * (e - a.eps) - (t - a.ta) * (b.eps - a.eps)) / det;
         const double wa = 1.0 - wb - wc;
         if (wa < -tol || wb < -tol || wc < -tol) continue;
-        const std::size_t idx = static_cast<std::size_t>(lf) * kTaSamples + static_cast<std::size_t>(kf);
+        const std::size_t idx = static_cast<std::size_t>(l) * kTaSamples + static_cast<std::size_t>(k);
         const double cac = wa * a.cac + wb * b.cac + wc * c.cac;
         const double vr = wa * a.vr + wb * b.vr + wc * c.vr;
         double& slot = ca_cell_table_[idx];
