@@ -2,6 +2,7 @@
 #include "parachute/pipeline/Pipeline.hpp"
 
 #include <pthread.h>
+#include <unistd.h>
 #include <readerwriterqueue/readerwriterqueue.h>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 #include <cstdint>
 #include <cstring>
 #include <exception>
+#include <new>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -505,13 +507,28 @@ Pipeline::Pipeline(const PipelineConfig& config, camera::Camera& camera, const s
   const auto [w, h] = cameraFrameSize(camera);
   config_.validateForFrame(w, h);
   bool ring_capped = false;
+  const int slot_w = std::max(w, config_.ring.max_frame_width_px), slot_h = std::max(h, config_.ring.max_frame_height_px);
+  const auto slot_bytes = static_cast<std::size_t>(slot_w) * static_cast<std::size_t>(slot_h) * sizeof(std::uint16_t);
   if (config_.ring.slot_count == 0) {
-    const auto slot_bytes = static_cast<std::size_t>(std::max(w, config_.ring.max_frame_width_px)) *
-                            static_cast<std::size_t>(std::max(h, config_.ring.max_frame_height_px)) * sizeof(std::uint16_t);
     config_.ring.slot_count =
         autoSlotCount(camera.info().live, camera.settings().frame_rate_hz, slot_bytes, &ring_capped);
   }
-  impl_ = std::make_unique<Impl>(config_, camera, surface, publisher, w, h);
+  // A ring that cannot fit is bad input, said before anything is allocated or measured.
+  const double ring_mb = static_cast<double>(config_.ring.slot_count) * static_cast<double>(slot_bytes) / 1e6;
+  const std::string ring_what = "ring.slot_count = " + std::to_string(config_.ring.slot_count) + ": " +
+                                std::to_string(config_.ring.slot_count) + " slots of " + std::to_string(slot_w) +
+                                " x " + std::to_string(slot_h) + " px need " + std::to_string(std::lround(ring_mb)) +
+                                " MB";
+  const double memory_mb = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / 1e6;
+  if (memory_mb > 0 && ring_mb > memory_mb) {
+    throw std::invalid_argument(ring_what + ", more than this machine's " + std::to_string(std::lround(memory_mb)) +
+                                " MB of memory");
+  }
+  try {
+    impl_ = std::make_unique<Impl>(config_, camera, surface, publisher, w, h);
+  } catch (const std::bad_alloc&) {
+    throw std::invalid_argument(ring_what + " (with the other buffers), which could not be allocated");
+  }
   if (ring_capped) {
     impl_->warnings.push_back("ring.slot_count = 0 (automatic): " + std::to_string(config_.ring.slot_count) +
                               " slots, the most that 1 GiB holds, are less than " +

@@ -202,6 +202,23 @@ TEST(Pipeline, AnAutomaticRingIsSizedForTheSource) {
   EXPECT_EQ(p_replay.status().queue_capacity, static_cast<std::int32_t>(kAutoRingMinSlots));
 }
 
+TEST(Pipeline, ARingLargerThanTheMachinesMemoryIsRefusedNamingTheKey) {
+  PipelineConfig c = testConfig();
+  c.ring.slot_count = 65536;
+  c.ring.max_frame_width_px = 8192;  // 128 MB a slot: 8.8 TB in all
+  c.ring.max_frame_height_px = 8192;
+  Collector pub;
+  DrawnCamera cam(/*live*/ false, 10, 1, 40, 5.0);
+  try {
+    Pipeline p(c, cam, analytic(), pub);
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("ring.slot_count = 65536"), std::string::npos) << what;
+    EXPECT_NE(what.find("more than this machine's"), std::string::npos) << what;
+  }
+}
+
 TEST(Pipeline, ALiveSourceDropsFramesWhenTheRingIsFullAndTheCountersAddUp) {
   DrawnCamera cam(/*live*/ true, 1500, 6, 40, 5.0);
   Collector pub;
