@@ -14,20 +14,20 @@ struct FrameRing::Queues {
   moodycamel::BlockingReaderWriterQueue<std::int32_t> full;
 };
 
-FrameRing::FrameRing(int slot_count, int width_px, int height_px) {
+FrameRing::FrameRing(int slot_count, int width_px, int height_px, bool slot_storage) {
   if (slot_count < 2) throw std::invalid_argument("ring.slot_count = " + std::to_string(slot_count) + ": must be >= 2");
   if (width_px <= 0 || height_px <= 0)
     throw std::invalid_argument("ring slot size " + std::to_string(width_px) + "x" + std::to_string(height_px) +
                                 ": must be > 0");
   const std::size_t plane = static_cast<std::size_t>(width_px) * static_cast<std::size_t>(height_px);
-  pixels_.assign(plane * static_cast<std::size_t>(slot_count), 0);
+  if (slot_storage) pixels_.assign(plane * static_cast<std::size_t>(slot_count), 0);
   scratch_pixels_.assign(plane, 0);
   // Capacity for every index plus the end marker, so that try_enqueue never fails or allocates.
   queues_ = std::make_unique<Queues>(static_cast<std::size_t>(slot_count) + 2);
   slots_.resize(static_cast<std::size_t>(slot_count));
   for (int i = 0; i < slot_count; ++i) {
     camera::FrameSlot& s = slots_[static_cast<std::size_t>(i)];
-    s.pixels = pixels_.data() + plane * static_cast<std::size_t>(i);
+    s.pixels = slot_storage ? pixels_.data() + plane * static_cast<std::size_t>(i) : nullptr;
     s.capacity_width = width_px;
     s.capacity_height = height_px;
     s.stride_px = width_px;

@@ -74,7 +74,7 @@ struct Pipeline::Impl final : TrackSink {
         frame_width(width),
         frame_height(height),
         ring(cfg.ring.slot_count, std::max(width, cfg.ring.max_frame_width_px),
-             std::max(height, cfg.ring.max_frame_height_px)),
+             std::max(height, cfg.ring.max_frame_height_px), !cam.info().lends_every_frame),
         background(cfg.background, width, height),
         segmenter(cfg.segmentation, cfg.geometry.pixel_size_um, cfg.geometry.channel_size_um,
                   std::max(width, cfg.ring.max_frame_width_px), std::max(height, cfg.ring.max_frame_height_px)),
@@ -508,7 +508,10 @@ Pipeline::Pipeline(const PipelineConfig& config, camera::Camera& camera, const s
   config_.validateForFrame(w, h);
   bool ring_capped = false;
   const int slot_w = std::max(w, config_.ring.max_frame_width_px), slot_h = std::max(h, config_.ring.max_frame_height_px);
-  const auto slot_bytes = static_cast<std::size_t>(slot_w) * static_cast<std::size_t>(slot_h) * sizeof(std::uint16_t);
+  // A camera that lends every frame keeps the frames in its own buffers: the slots hold none.
+  const auto slot_bytes = camera.info().lends_every_frame
+                              ? std::size_t{0}
+                              : static_cast<std::size_t>(slot_w) * static_cast<std::size_t>(slot_h) * sizeof(std::uint16_t);
   if (config_.ring.slot_count == 0) {
     config_.ring.slot_count =
         autoSlotCount(camera.info().live, camera.settings().frame_rate_hz, slot_bytes, &ring_capped);

@@ -23,6 +23,19 @@ TEST(FrameRing, HandsOutEverySlotOnceAndThenReportsItFull) {
   EXPECT_NE(ring.scratch().pixels, nullptr);
 }
 
+TEST(FrameRing, ForACameraThatLendsEveryFrameTheSlotsHoldNoPixels) {
+  FrameRing copying(4, 64, 8);
+  EXPECT_EQ(copying.storageBytes(), 4u * 64u * 8u * 2u);
+  FrameRing lent(4, 64, 8, /*slot_storage*/ false);
+  EXPECT_EQ(lent.storageBytes(), 0u);
+  for (std::int32_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(lent.slot(i).pixels, nullptr);
+    EXPECT_TRUE(lent.slot(i).accepts_lent);
+    EXPECT_EQ(lent.slot(i).capacity_width, 64);
+  }
+  EXPECT_NE(lent.scratch().pixels, nullptr);
+}
+
 TEST(FrameRing, PassesSlotsFromProducerToConsumerInOrder) {
   FrameRing ring(3, 16, 4);
   std::thread producer([&ring] {

@@ -41,6 +41,7 @@ class DrawnCamera final : public camera::Camera {
     info_.sensor_width = kWidth;
     info_.sensor_height = kHeight;
     info_.live = live;
+    info_.lends_every_frame = lend_buffers > 0;  // the ring then gives its slots no storage
     info_.frame_count = frames;
     bg_ = test::channelBackground(kWidth, kHeight, 13, 35, -1);
   }

@@ -38,6 +38,7 @@ MemoryCamera::MemoryCamera(std::shared_ptr<const FrameBlock> frames, std::int64_
   info_.sensor_height = frames_->height;
   info_.native_format = camera::PixelFormat::mono16;
   info_.live = paced_rate_hz > 0;
+  info_.lends_every_frame = lend;  // every grab lends the block frame (the ring's slots accept it)
   info_.frame_count = total_frames;
   settings_.roi = {0, 0, frames_->width, frames_->height};
   settings_.pixel_format = camera::PixelFormat::mono16;
@@ -79,8 +80,9 @@ camera::FrameStatus MemoryCamera::grab(camera::FrameSlot& slot, std::chrono::mic
   if (!streaming_) return camera::FrameStatus::timeout;
   if (next_ >= total_) return camera::FrameStatus::end_of_stream;
   const FrameBlock& b = *frames_;
-  if (slot.pixels == nullptr || b.width > slot.capacity_width || b.height > slot.capacity_height ||
-      slot.stride_px < b.width) {
+  const bool lends = lend_ && slot.accepts_lent;  // a lent frame needs the slot's size, not its storage
+  if (b.width > slot.capacity_width || b.height > slot.capacity_height ||
+      (!lends && (slot.pixels == nullptr || slot.stride_px < b.width))) {
     slot.info.status = camera::FrameStatus::corrupt;
     slot.info.frame_id = static_cast<std::uint64_t>(next_++);
     return camera::FrameStatus::corrupt;
@@ -115,7 +117,7 @@ camera::FrameStatus MemoryCamera::grab(camera::FrameSlot& slot, std::chrono::mic
   }
   const std::int64_t k = next_++;
   const std::uint16_t* src = b.frame(k);
-  if (lend_ && slot.accepts_lent) {
+  if (lends) {
     // Zero-copy: the frame stays where it is; the reader reads it from the block.
     slot.lent_pixels = src;
     slot.lent_stride_px = b.width;

@@ -67,6 +67,10 @@ struct CameraInfo {
   /// pipeline drops a frame when no slot is free. false for replay at full speed: the pipeline
   /// applies back-pressure and never drops.
   bool live = false;
+  /// true for a source that lends every frame it delivers to a slot that accepts_lent (its own
+  /// buffers: zero-copy) and never writes a slot's `pixels`: the slots' owner then need not give
+  /// them storage. A source that sets it must keep to it.
+  bool lends_every_frame = false;
   double pixel_size_um = 0.0;        ///< object-side pixel size if the source knows it, else 0
   std::int64_t frame_count = -1;     ///< replay: frames in the recording; -1 when unbounded
 };

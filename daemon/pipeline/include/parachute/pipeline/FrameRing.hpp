@@ -12,7 +12,8 @@
 // Every slot (and the scratch slot) accepts lent frames (camera::FrameSlot::accepts_lent): a
 // camera that can lend its own buffer (zero-copy) does so, and whoever finishes with the slot
 // gives the buffer back with Camera::returnFrame() before the slot is reused. The slots' own
-// storage is then not written; it is kept for cameras that copy.
+// storage is then not written; it is kept for cameras that copy, and left out for a camera
+// that lends every frame.
 
 #include <chrono>
 #include <cstdint>
@@ -28,13 +29,17 @@ class FrameRing {
   static constexpr std::int32_t kEndOfStream = -1;
 
   /// slot_count slots of width x height uint16 pixels, plus one scratch slot for frames that
-  /// are dropped. Throws std::invalid_argument on a count < 2 or an empty size.
-  FrameRing(int slot_count, int width_px, int height_px);
+  /// are dropped. Throws std::invalid_argument on a count < 2 or an empty size. With
+  /// `slot_storage` false (a camera that lends every frame: CameraInfo::lends_every_frame) the
+  /// slots get no pixel storage (`pixels` null, capacity as given); the scratch slot keeps its.
+  FrameRing(int slot_count, int width_px, int height_px, bool slot_storage = true);
   ~FrameRing();
   FrameRing(const FrameRing&) = delete;
   FrameRing& operator=(const FrameRing&) = delete;
 
   int slotCount() const noexcept { return static_cast<int>(slots_.size()); }
+  /// Bytes of pixel storage held by the slots (0 without slot storage), scratch not counted.
+  std::size_t storageBytes() const noexcept { return pixels_.size() * sizeof(std::uint16_t); }
   camera::FrameSlot& slot(std::int32_t index) noexcept { return slots_[static_cast<std::size_t>(index)]; }
   /// The producer's slot for a live frame that finds the ring full (its pixels are discarded).
   camera::FrameSlot& scratch() noexcept { return scratch_; }
