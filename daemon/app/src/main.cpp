@@ -159,6 +159,14 @@ int runDaemon(const daemon::DaemonConfig& cfg) {
   } catch (const std::invalid_argument& e) {
     throw daemon::explainInvalid(cfg, e.what());
   }
+  if (cfg.pipeline.ring.slot_count == 0) {
+    // The automatic ring's size, said once; the results file records the effective value.
+    std::fprintf(stderr, "parachuted: ring: %d slots (automatic: %s)\n", pipe->config().ring.slot_count,
+                 info.live ? ("200 ms of frames at " + std::to_string(std::lround(cam->settings().frame_rate_hz)) +
+                              " Hz, at least 64")
+                                 .c_str()
+                           : "replay");
+  }
 
   // Run metadata, then the sinks (LCM first: a bad URL must not leave a results file behind).
   results::RunMetadata md;
@@ -177,7 +185,11 @@ int runDaemon(const daemon::DaemonConfig& cfg) {
   md.surface_path = choice.file.empty() ? "analytic:" : fs::absolute(choice.file).string();
   md.surface_name = surf->provenance().name;
   md.surface_checksum = surf->checksum();
-  md.config_toml = daemon::toToml(cfg);
+  {
+    daemon::DaemonConfig effective = cfg;  // as run: the automatic ring's size resolved
+    effective.pipeline.ring.slot_count = pipe->config().ring.slot_count;
+    md.config_toml = daemon::toToml(effective);
+  }
 
   if (cfg.lcm.enabled) {
     sinks::LcmSinkOptions o;
