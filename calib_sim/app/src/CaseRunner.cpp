@@ -41,6 +41,12 @@ const char* stopReason(const SteadyStateDetector& detector, const CaseConfig& c,
 }
 using Clock = std::chrono::steady_clock;
 
+double processCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 double secondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
@@ -729,6 +735,8 @@ RunOptions::ResumePoint resumePointFrom(const fs::path& progress_file) {
 }
 
 nlohmann::json runCase(const CaseSetup& setup, const fs::path& out_dir, const RunOptions& options) {
+  const auto wall0 = Clock::now();
+  const double cpu0 = processCpuSeconds();
   fs::create_directories(out_dir);
   writeTextAtomically(out_dir / "case.toml", toToml(setup.config));
   for (const auto& line : setup.describe()) say(options, line);
@@ -739,6 +747,11 @@ nlohmann::json runCase(const CaseSetup& setup, const fs::path& out_dir, const Ru
     case CaseKind::rbc_stretch: summary = runRbcStretch(setup, out_dir, options); break;
     case CaseKind::duct_poiseuille: summary = runDuctPoiseuille(setup, out_dir, options); break;
   }
+  // What this call cost, whatever the piece's totals above: the CPU time of all the process's
+  // threads, and the wall time it took (their ratio is how much of the machine the run had; a
+  // rank stopped with SIGSTOP counts in the wall time only).
+  summary["cpu_seconds_this_part"] = processCpuSeconds() - cpu0;
+  summary["wall_seconds_this_part"] = secondsSince(wall0);
   writeJsonAtomically(out_dir / "summary.json", summary);
   return summary;
 }

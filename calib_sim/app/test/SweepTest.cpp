@@ -34,6 +34,10 @@ TEST(RunCase, WritesASummaryWithTheObservablesAndTheTimeSeries) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_EQ(j, s);
+  // What the call cost: CPU time of one thread cannot exceed the wall time it took (10 ms ticks).
+  ASSERT_TRUE(j.contains("cpu_seconds_this_part"));
+  EXPECT_GT(j["cpu_seconds_this_part"].get<double>(), 0.0);
+  EXPECT_LE(j["cpu_seconds_this_part"].get<double>(), j["wall_seconds_this_part"].get<double>() + 0.05);
   // The quarter-turned view measures the same cell: a shape, not a number of another kind.
   EXPECT_GE(j["taylor_deformation_xz"].get<double>(), 0.0);
   EXPECT_LT(j["taylor_deformation_xz"].get<double>(), 1.0);
