@@ -120,23 +120,46 @@ void CalibrationSurface::buildTable() {
   const std::size_t n_ca = ca_axis_.size();
   const std::size_t n_size = size_axis_.size();
 
-  // Per size column: the steady nodes in Ca order, cut at the first loss of monotonicity, as
-  // curves of u = ln Ca (Steffen: no overshoot, so Ta stays increasing in u).
+  // Per size column: the longest run of steady nodes, in Ca order, along which Ta rises (the
+  // first such run of that length where several tie), as curves of u = ln Ca (Steffen: no
+  // overshoot, so Ta stays increasing in u). Nodes outside the run -- a branch of other shapes
+  // at low Ca, or a fall of Ta at high Ca -- are left out with a warning: there (Ta, eps) does
+  // not tell Ca apart.
   struct Column {
     std::vector<double> u, ta, eps, vr;
   };
   std::vector<Column> columns(n_size);
+  std::vector<std::size_t> steady_ca;
   for (std::size_t j = 0; j < n_size; ++j) {
-    Column& c = columns[j];
-    for (std::size_t i = 0; i < n_ca; ++i) {
-      const SurfaceNode& n = nodes_[j * n_ca + i];
-      if (!n.steady) continue;
-      if (!c.ta.empty() && !(n.taylor_deformation > c.ta.back())) {
-        warnings_.push_back("size " + std::to_string(size_axis_[j]) +
-                            ": Ta does not rise with Ca at Ca = " + std::to_string(ca_axis_[i]) +
-                            "; column cut there");
-        break;
+    steady_ca.clear();
+    for (std::size_t i = 0; i < n_ca; ++i)
+      if (nodes_[j * n_ca + i].steady) steady_ca.push_back(i);
+    std::size_t best_first = 0, best_length = steady_ca.empty() ? 0 : 1;
+    for (std::size_t first = 0, k = 1; k <= steady_ca.size(); ++k) {
+      const bool rises = k < steady_ca.size() && nodes_[j * n_ca + steady_ca[k]].taylor_deformation >
+                                                     nodes_[j * n_ca + steady_ca[k - 1]].taylor_deformation;
+      if (rises) continue;
+      if (k - first > best_length) {
+        best_first = first;
+        best_length = k - first;
       }
+      first = k;
+    }
+    if (best_length < steady_ca.size()) {
+      std::string left_out;
+      for (std::size_t k = 0; k < steady_ca.size(); ++k) {
+        if (k >= best_first && k < best_first + best_length) continue;
+        left_out += (left_out.empty() ? "" : ", ") + std::to_string(ca_axis_[steady_ca[k]]);
+      }
+      warnings_.push_back("size " + std::to_string(size_axis_[j]) + ": Ta does not rise with Ca over the column; kept Ca " +
+                          std::to_string(ca_axis_[steady_ca[best_first]]) + " to " +
+                          std::to_string(ca_axis_[steady_ca[best_first + best_length - 1]]) +
+                          ", left out Ca = " + left_out);
+    }
+    Column& c = columns[j];
+    for (std::size_t k = best_first; k < best_first + best_length; ++k) {
+      const std::size_t i = steady_ca[k];
+      const SurfaceNode& n = nodes_[j * n_ca + i];
       c.u.push_back(std::log(ca_axis_[i]));
       c.ta.push_back(n.taylor_deformation);
       c.eps.push_back(n.confinement);
@@ -167,8 +190,8 @@ void CalibrationSurface::buildTable() {
     eps_axis_[l] = eps_lo + (eps_hi - eps_lo) * static_cast<double>(l) / (kEpsSamples - 1);
   ca_cell_table_.assign(kTaSamples * kEpsSamples, kNaN);
   velocity_ratio_table_.assign(kTaSamples * kEpsSamples, kNaN);
-  // How often a table point was covered by a triangle whose values disagree with the first:
-  // a fold of the map (Ca, size) -> (Ta, eps), where one (Ta, eps) has two answers.
+  // Table points covered by a triangle whose value disagrees with the first cover's: a fold of
+  // the map (Ca, size) -> (Ta, eps), where one (Ta, eps) has two answers.
   std::vector<unsigned char> ambiguous(kTaSamples * kEpsSamples, 0);
 
   // The map from parameters to observables between two adjacent columns j, j+1: at u = ln Ca
@@ -210,8 +233,10 @@ void CalibrationSurface::buildTable() {
             slot = cac;
             velocity_ratio_table_[idx] = vr;
           }
-        } else if (std::fabs(slot - cac) > 1e-9 * std::fabs(cac)) {
-          ambiguous[idx] = 1;  // covered twice with different answers: a fold
+        } else if (std::fabs(slot - cac) > 1e-6 * std::fabs(cac)) {
+          // Covered twice with different answers: a fold. (Adjacent triangles agree on their
+          // shared edges; two pairs of columns meet along a column's curve, sampled in each.)
+          ambiguous[idx] = 1;
         }
       }
     }
@@ -223,9 +248,10 @@ void CalibrationSurface::buildTable() {
     eps_of_u.emplace_back(c.u, c.eps);
     vr_of_u.emplace_back(c.u, c.vr);
   }
-  auto covers = [&](std::size_t j, double u) {
+  // Whether a column reaches every Ca of [u0, u1].
+  auto covers = [&](std::size_t j, double u0, double u1) {
     const Column& c = columns[j];
-    return c.u.size() >= 2 && u >= c.u.front() && u <= c.u.back();
+    return c.u.size() >= 2 && u0 >= c.u.front() && u1 <= c.u.back();
   };
   std::vector<Vertex> row0(kSSteps + 1), row1(kSSteps + 1);
   std::vector<double> run_size, run_ta, run_eps, run_vr;
@@ -235,11 +261,12 @@ void CalibrationSurface::buildTable() {
     const double u_lo = std::max(c0.u.front(), c1.u.front()), u_hi = std::min(c0.u.back(), c1.u.back());
     if (!(u_hi > u_lo)) continue;
     // At one Ca, across the sizes: Steffen through the run of adjacent columns around j, j+1
-    // that reach this Ca (linear with only the two), evaluated between sizes j and j+1.
+    // that reach every Ca of this pair's range (linear with only the two), evaluated between
+    // sizes j and j+1. The run is fixed for the pair, so the map is continuous in Ca.
+    std::size_t first = j, last = j + 1;
+    while (first > 0 && covers(first - 1, u_lo, u_hi)) --first;
+    while (last + 1 < n_size && covers(last + 1, u_lo, u_hi)) ++last;
     auto rowAt = [&](double u, std::vector<Vertex>& row) {
-      std::size_t first = j, last = j + 1;
-      while (first > 0 && covers(first - 1, u)) --first;
-      while (last + 1 < n_size && covers(last + 1, u)) ++last;
       run_size.clear();
       run_ta.clear();
       run_eps.clear();

@@ -159,6 +159,28 @@ TEST(CalibrationSurface, LeavesOutAFoldWhereTwoParameterPointsLookAlike) {
   EXPECT_TRUE(said);
 }
 
+TEST(CalibrationSurface, KeepsTheLongestRisingRunOfAColumnAndSaysWhichNodesItLeftOut) {
+  // A branch of other shapes at low Ca: in the steep model's first size column, the two lowest
+  // Ca have a larger Ta than the third (as a disc seen edge-on would). The column keeps Ca 3..8.
+  const SteepModel m;
+  const auto base = steepSurface(m);
+  auto nodes = base.nodes();
+  nodes[0].taylor_deformation = 0.40;
+  nodes[1].taylor_deformation = 0.35;
+  const auto s = CalibrationSurface::fromNodes(base.capillaryAxis(), base.sizeAxis(), nodes, {});
+  ASSERT_EQ(s.warnings().size(), 1u);
+  EXPECT_NE(s.warnings()[0].find("does not rise"), std::string::npos) << s.warnings()[0];
+  EXPECT_NE(s.warnings()[0].find("left out Ca = 0.2"), std::string::npos) << s.warnings()[0];
+  // The parachute branch between the first two sizes still answers, as before.
+  const double ca = 0.9, size = 0.94;
+  const auto q = s.cellCapillaryNumber(m.taylor(ca, size), m.confinement(ca, size));
+  ASSERT_EQ(q.status, LookupStatus::ok);
+  EXPECT_NEAR(q.cell_capillary_number, ca * m.velocityRatio(ca, size), 0.03 * ca * m.velocityRatio(ca, size));
+  // Below the kept run's lowest Ca (0.33) that column does not reach, so neither does the domain.
+  EXPECT_EQ(s.cellCapillaryNumber(m.taylor(0.22, 0.91), m.confinement(0.22, 0.91)).status,
+            LookupStatus::outside_domain);
+}
+
 TEST(CalibrationSurface, RejectsAxesThatDoNotIncrease) {
   EXPECT_THROW(CalibrationSurface::fromNodes({0.5, 0.2}, {1.0, 1.1}, std::vector<SurfaceNode>(4), {}),
                SurfaceError);
