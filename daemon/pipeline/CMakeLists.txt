@@ -31,7 +31,7 @@ if(PARACHUTE_BUILD_TESTS)
     test/CellAggregatorTest.cpp
     test/FrameRingTest.cpp
     test/PipelineTest.cpp)
-  target_link_libraries(parachute_pipeline_test PRIVATE parachute::pipeline
+  target_link_libraries(parachute_pipeline_test PRIVATE parachute::pipeline parachute::spsc
     ${OpenCV_LIBS} GTest::gtest_main Threads::Threads parachute::warnings)
   target_include_directories(parachute_pipeline_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
   target_include_directories(parachute_pipeline_test PRIVATE src)  # detail/ kernels, tested directly

@@ -4,8 +4,8 @@
 // points, bit for bit, and the same cells. The frames are the benchmark's (noise, drift: the
 // background median changes as it is resampled), the ring is short and the camera lends its
 // frames, so with two threads the pixel thread runs ahead of the analysis thread with the
-// background already moved on (using the pixel thread's live background instead of the
-// analysis thread's copy fails this test).
+// background already moved on (the pixel thread places the edges and gives the frame back
+// before the analysis thread sees the hand-off; reading pixels after that would fail this test).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "parachute/pipeline/FrameRing.hpp"
 
+#include "detail/SlotQueue.hpp"
+
 #include <readerwriterqueue/readerwriterqueue.h>
 
 #include <stdexcept>
@@ -10,8 +12,8 @@ namespace parachute::pipeline {
 
 struct FrameRing::Queues {
   explicit Queues(std::size_t n) : free(n), full(n) {}
-  moodycamel::BlockingReaderWriterQueue<std::int32_t> free;
-  moodycamel::BlockingReaderWriterQueue<std::int32_t> full;
+  detail::SlotQueue free;  // consumer -> producer: batched wake-ups under back-pressure
+  moodycamel::BlockingReaderWriterQueue<std::int32_t> full;  // producer -> consumer: one per frame
 };
 
 FrameRing::FrameRing(int slot_count, int width_px, int height_px, bool slot_storage) {
@@ -32,7 +34,7 @@ FrameRing::FrameRing(int slot_count, int width_px, int height_px, bool slot_stor
     s.capacity_height = height_px;
     s.stride_px = width_px;
     s.accepts_lent = true;  // the pipeline reads frames where they are and gives them back
-    queues_->free.try_enqueue(i);
+    queues_->free.push(i);
   }
   scratch_.pixels = scratch_pixels_.data();
   scratch_.capacity_width = width_px;
@@ -43,10 +45,10 @@ FrameRing::FrameRing(int slot_count, int width_px, int height_px, bool slot_stor
 
 FrameRing::~FrameRing() = default;
 
-bool FrameRing::tryAcquireFree(std::int32_t& index) noexcept { return queues_->free.try_dequeue(index); }
+bool FrameRing::tryAcquireFree(std::int32_t& index) noexcept { return queues_->free.tryPop(index); }
 
-bool FrameRing::waitAcquireFree(std::int32_t& index, std::chrono::microseconds timeout) noexcept {
-  return queues_->free.wait_dequeue_timed(index, timeout);
+bool FrameRing::waitAcquireFree(std::int32_t& index, std::chrono::microseconds timeout, int wake_at_free) noexcept {
+  return queues_->free.waitPop(index, timeout, wake_at_free);
 }
 
 void FrameRing::pushFull(std::int32_t index) noexcept { queues_->full.try_enqueue(index); }
@@ -55,7 +57,7 @@ bool FrameRing::waitPopFull(std::int32_t& index, std::chrono::microseconds timeo
   return queues_->full.wait_dequeue_timed(index, timeout);
 }
 
-void FrameRing::release(std::int32_t index) noexcept { queues_->free.try_enqueue(index); }
+void FrameRing::release(std::int32_t index) noexcept { queues_->free.push(index); }
 
 int FrameRing::fullCount() const noexcept { return static_cast<int>(queues_->full.size_approx()); }
 

@@ -239,7 +239,6 @@ void MedianBackground::estimateNoise(const ImageView16& frame) noexcept {
 }
 
 bool MedianBackground::update(const ImageView16& frame) noexcept {
-  changed_begin_ = changed_end_ = 0;
   if (frame.width != width_ || frame.height != height_ || frame.pixels == nullptr) return false;
   ++frames_since_sample_;
   if (frames_since_sample_ == 0 || frames_since_sample_ >= interval_) {
@@ -253,8 +252,6 @@ bool MedianBackground::update(const ImageView16& frame) noexcept {
     if (samples_ < capacity_) {
       ++samples_;
       recomputeRows(row_begin_, row_end_);  // warm-up: the median of the samples so far, at once
-      changed_begin_ = row_begin_;
-      changed_end_ = row_end_;
       next_row_ = row_end_;
       cycle_step_ = interval_;
       return true;
@@ -267,8 +264,6 @@ bool MedianBackground::update(const ImageView16& frame) noexcept {
     const int rows = row_end_ - row_begin_;
     const int end = row_begin_ + static_cast<int>((static_cast<long>(rows) * cycle_step_ + interval_ - 1) / interval_);
     recomputeRows(next_row_, std::min(end, row_end_));
-    changed_begin_ = next_row_;
-    changed_end_ = std::max(next_row_, std::min(end, row_end_));
     next_row_ = std::min(end, row_end_);
   }
   return true;
@@ -291,8 +286,6 @@ void MedianBackground::setImage(const ImageView16& background) noexcept {
   next_plane_ = 0;
   frames_since_sample_ = 0;
   recomputeRows(0, height_);
-  changed_begin_ = 0;
-  changed_end_ = height_;
   next_row_ = height_;
 }
 

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "parachute/pipeline/Pipeline.hpp"
 
+#include "detail/SlotQueue.hpp"
+
 #include <pthread.h>
 #include <unistd.h>
 #include <readerwriterqueue/readerwriterqueue.h>
@@ -85,15 +87,11 @@ struct Pipeline::Impl final : TrackSink {
         work_full(static_cast<std::size_t>(kMaxHandoffs) + 2) {
     const bool split = cfg.analysis_threads > 1;
     const int n = split ? std::min(kMaxHandoffs, cfg.ring.slot_count) : 1;
-    const auto plane = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
     work.resize(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) {
-      Work& job = work[static_cast<std::size_t>(i)];
-      job.handoff = segmenter.makeHandoff();
-      if (split) job.background_rows.assign(plane, 0);
-      work_free.try_enqueue(i);
+      work[static_cast<std::size_t>(i)].handoff = segmenter.makeHandoff();
+      work_free.push(i);
     }
-    if (split) analysis_background.assign(plane, 0);
   }
 
   // --- configuration and borrowed parts
@@ -105,11 +103,16 @@ struct Pipeline::Impl final : TrackSink {
   int frame_height;
 
   // --- stages. The pixel thread owns the background, the segmenter's first half (prepare,
-  // setBand) and geometry detection; the analysis thread the segmenter's second half (finish,
-  // counters), its own copy of the median image, the tracker, the aggregator and the latency
+  // setBand), geometry detection and the ring's consumer side; the analysis thread the
+  // segmenter's second half (finish, counters), the tracker, the aggregator and the latency
   // histogram. With analysis_threads = 1 there is no pixel thread: the analysis thread owns all
-  // of them (and reads the background itself, not a copy).
+  // of them.
   FrameRing ring;
+  // Replay under back-pressure: the acquisition thread, finding the ring full, sleeps until a
+  // quarter of it is free and then fills that in one go (one wake-up per batch, not per frame).
+  // The analysis threads give every slot back without waiting for new frames, so any batch up
+  // to the ring's size is reached.
+  const int back_pressure_batch = std::max(1, ring.slotCount() / 4);
   MedianBackground background;
   Segmenter segmenter;
   CellAggregator aggregator;
@@ -119,23 +122,21 @@ struct Pipeline::Impl final : TrackSink {
   std::vector<std::string> detected_warnings;
   LatencyHistogram latency;
 
-  // --- one frame between the pixel thread and the analysis thread: its ring slot (still held:
-  // the analysis thread reads the pixels around each object again), the prepared segmentation,
-  // and the rows of the median image that this frame's background update rewrote, so that the
-  // analysis thread's copy of the median image is, frame by frame, the one the pixel thread
-  // thresholded against (the pixel thread is already updating the background for later frames).
+  // --- one frame between the pixel thread and the analysis thread: what the camera said about
+  // it and its prepared segmentation (objects found, edges placed). It holds no pixels: the pixel
+  // thread has given the slot back (and a lent frame to the camera) before handing it on.
   struct Work {
     enum class Kind : std::uint8_t { not_ready, segmented, corrupt, failed } kind = Kind::not_ready;
     bool geometry_now = false;  // the geometry was detected on this frame
-    std::int32_t slot = -1;
-    int rows_begin = 0, rows_end = 0;         // median rows rewritten by this frame's update
-    std::vector<std::uint16_t> background_rows;  // their values, at their place in a full image
+    camera::FrameInfo info;
     SegmentHandoff handoff;
   };
-  std::vector<std::uint16_t> analysis_background;  // analysis thread: the median as of its frame
   std::vector<Work> work;  // preallocated; indices travel through the two queues below
-  moodycamel::BlockingReaderWriterQueue<std::int32_t> work_free;  // analysis -> pixel thread
-  moodycamel::BlockingReaderWriterQueue<std::int32_t> work_full;  // pixel -> analysis thread
+  detail::SlotQueue work_free;  // analysis -> pixel thread (batched wake-ups, as the ring's free slots)
+  // pixel -> analysis thread. The analysis thread is the faster one: asleep, it is woken once
+  // per half of the hand-offs while frames stream in, and at once when the pixel thread has no
+  // further frame waiting (so a live frame's result is never held back for a batch).
+  detail::SlotQueue work_full;
 
   // --- shared state
   std::atomic<bool> stop{false};
@@ -148,8 +149,6 @@ struct Pipeline::Impl final : TrackSink {
   std::atomic<std::int64_t> tracks_discarded{0};
   std::atomic<std::int64_t> rejected_edge{0}, rejected_small{0}, rejected_large{0};
   std::atomic<int> camera_state{0};  // 0 idle, 1 streaming, 2 stopped, 3 end_of_stream, 4 error
-  // Rows of a lent frame the acquisition thread reads ahead (the segmentation band once known).
-  std::atomic<int> warm_row_begin{0}, warm_row_end{1 << 30};
 
   mutable std::mutex mutex;  // guards the fields below (set-up and 1 Hz data only)
   ChannelGeometry geometry_snapshot;
@@ -219,7 +218,7 @@ struct Pipeline::Impl final : TrackSink {
       if (index < 0) {
         if (live) {
           if (!ring.tryAcquireFree(index)) index = -1;
-        } else if (!ring.waitAcquireFree(index, kWait)) {
+        } else if (!ring.waitAcquireFree(index, kWait, back_pressure_batch)) {
           continue;  // back-pressure; re-check stop
         }
       }
@@ -229,8 +228,6 @@ struct Pipeline::Impl final : TrackSink {
         if (index < 0) {
           frames_dropped.fetch_add(1, std::memory_order_relaxed);
           if (slot.isLent()) camera.returnFrame(slot);  // dropped: nobody reads it
-        } else if (slot.isLent()) {
-          warmLentFrame(slot);
         }
         frames_in.fetch_add(1, std::memory_order_release);
         if (index >= 0) ring.pushFull(index);
@@ -251,25 +248,6 @@ struct Pipeline::Impl final : TrackSink {
     ring.pushFull(FrameRing::kEndOfStream);
   }
 
-  // A lent frame lies in main memory (where the camera's DMA put it), not in a cache: the
-  // acquisition thread, which did not copy it, reads the rows the analysis will read (one load
-  // per cache line) so that the analysis thread finds them in the cache the cores share, as it
-  // did when this thread copied the frame. The frame is still read from memory once per frame;
-  // the read is this thread's work, not the analysis thread's.
-  void warmLentFrame(const camera::FrameSlot& slot) noexcept {
-    const int y0 = std::max(0, warm_row_begin.load(std::memory_order_relaxed));
-    const int y1 = std::min(slot.info.height, warm_row_end.load(std::memory_order_relaxed));
-    const std::uint16_t* base = slot.data();
-    const std::ptrdiff_t stride = slot.dataStridePx();
-    constexpr int kLinePx = 64 / static_cast<int>(sizeof(std::uint16_t));
-    std::uint32_t sum = 0;
-    for (int y = y0; y < y1; ++y) {
-      const std::uint16_t* row = base + y * stride;
-      for (int x = 0; x < slot.info.width; x += kLinePx) sum += row[x];
-    }
-    warm_sink = sum;
-  }
-  volatile std::uint32_t warm_sink = 0;  // keeps the loads of warmLentFrame
 
   // --- analysis thread
   void trackEnded(const FinishedTrack& f) noexcept override {
@@ -307,8 +285,6 @@ struct Pipeline::Impl final : TrackSink {
       const auto [y0, y1] = segmentationBand(g, margin);
       segmenter.setBand(y0, y1);
       background.setRowRange(y0, y1);  // rows outside the band are never looked at again
-      warm_row_begin.store(y0, std::memory_order_relaxed);
-      warm_row_end.store(y1, std::memory_order_relaxed);
     }
     detected = g;
     detected_warnings = std::move(found);
@@ -344,8 +320,8 @@ struct Pipeline::Impl final : TrackSink {
     publisher.publishStatus(snapshot());
   }
 
-  // --- pixel thread: background update, threshold pass over the band, labelling; the
-  // prepared frame (with its slot) goes on to the analysis thread.
+  // --- pixel thread: background update, threshold pass over the band, labelling, edge
+  // placement; the slot goes back to the ring and the prepared frame on to the analysis thread.
   void pixels() noexcept {
     startThread("pc-pixels", 0);
     bool failed = false;
@@ -354,13 +330,12 @@ struct Pipeline::Impl final : TrackSink {
       if (!ring.waitPopFull(index, kWait)) continue;  // the acquisition thread always ends the stream
       std::int32_t w = kEndOfWork;
       if (index != FrameRing::kEndOfStream) {
-        while (!work_free.wait_dequeue_timed(w, kWait)) {
+        while (!work_free.waitPop(w, kWait, std::max(1, static_cast<int>(work.size()) / 2))) {
         }  // back-pressure: the ring fills behind us
         camera::FrameSlot& slot = ring.slot(index);
         Work& job = work[static_cast<std::size_t>(w)];
-        job.slot = index;
+        job.info = slot.info;
         job.geometry_now = false;
-        job.rows_begin = job.rows_end = 0;
         const ImageView16 frame = viewOf(slot);
         if (frame.width != frame_width || frame.height != frame_height || failed) {
           job.kind = Work::Kind::corrupt;
@@ -375,22 +350,19 @@ struct Pipeline::Impl final : TrackSink {
             job.kind = Work::Kind::failed;
           }
         }
+        // The frame's pixels are read for the last time: a lent buffer goes back to the camera
+        // now (a driver's buffer pool must not wait for the analysis), and the slot to the ring.
+        if (slot.isLent()) camera.returnFrame(slot);
+        ring.release(index);
       }
-      work_full.try_enqueue(w);  // capacity for every index and the end marker: never fails
+      // Capacity for every index and the end marker: never fails.
+      work_full.push(w, /*wake_now=*/w == kEndOfWork || ring.fullCount() == 0);
       if (w == kEndOfWork) break;
     }
   }
 
   Work::Kind prepareFrame(const ImageView16& frame, Work& job) {
     background.update(frame);
-    const auto [r0, r1] = background.changedRows();
-    if (r1 > r0 && !job.background_rows.empty()) {  // one row per frame; the band while the history fills
-      const auto offset = static_cast<std::size_t>(r0) * static_cast<std::size_t>(frame_width);
-      const auto count = static_cast<std::size_t>(r1 - r0) * static_cast<std::size_t>(frame_width);
-      std::memcpy(job.background_rows.data() + offset, background.image().pixels + offset, count * sizeof(std::uint16_t));
-      job.rows_begin = r0;
-      job.rows_end = r1;
-    }
     if (!background.ready()) return Work::Kind::not_ready;
     if (!geometry_ready) {
       detectGeometry();
@@ -401,9 +373,8 @@ struct Pipeline::Impl final : TrackSink {
     return Work::Kind::segmented;
   }
 
-  // --- analysis thread: the rest of the segmentation (edge placement, clean-up, moments),
-  // tracking, measurement, publishing; then the slot goes back to the ring (and a lent frame to
-  // the camera).
+  // --- analysis thread: the rest of the segmentation (clean-up, moments), tracking,
+  // measurement, publishing. It reads no pixels (the pixel thread gave the slot back).
   void analyse() noexcept {
     startThread("pc-analysis", 0);
     auto last_status = Clock::now();
@@ -412,22 +383,15 @@ struct Pipeline::Impl final : TrackSink {
     bool failed = false;
     for (;;) {
       std::int32_t w = kEndOfWork;
-      const bool got = work_full.wait_dequeue_timed(w, kWait);
+      const bool got = work_full.waitPop(w, kWait, std::max(1, static_cast<int>(work.size()) / 2));
       if (Clock::now() - last_status >= interval) publishStatusNow(last_status, last_processed);
       if (!got) continue;
       if (w == kEndOfWork) break;
       Work& job = work[static_cast<std::size_t>(w)];
-      if (job.rows_end > job.rows_begin) {  // follow the pixel thread's background update
-        const auto offset = static_cast<std::size_t>(job.rows_begin) * static_cast<std::size_t>(frame_width);
-        const auto count = static_cast<std::size_t>(job.rows_end - job.rows_begin) * static_cast<std::size_t>(frame_width);
-        std::memcpy(analysis_background.data() + offset, job.background_rows.data() + offset,
-                    count * sizeof(std::uint16_t));
-      }
-      camera::FrameSlot& slot = ring.slot(job.slot);
       const bool corrupt = job.kind == Work::Kind::corrupt || failed;
       if (!corrupt && job.kind == Work::Kind::segmented) {
         try {
-          finishFrame(job, slot, ImageView16{analysis_background.data(), frame_width, frame_height, frame_width});
+          finishFrame(job);
         } catch (...) {  // set-up work (tracker allocation) on the first segmented frame
           std::lock_guard lock(mutex);
           error = std::current_exception();
@@ -435,11 +399,7 @@ struct Pipeline::Impl final : TrackSink {
           stop.store(true);
         }
       }
-      // The last read of the frame's pixels is over: a lent buffer goes back to the camera now,
-      // not when the slot is next grabbed into (a driver's buffer pool must not wait for that).
-      if (slot.isLent()) camera.returnFrame(slot);
-      ring.release(job.slot);
-      work_free.try_enqueue(w);
+      work_free.push(w);
       if (corrupt) frames_corrupt_ana.fetch_add(1, std::memory_order_release);
       else frames_processed.fetch_add(1, std::memory_order_release);
     }
@@ -472,7 +432,8 @@ struct Pipeline::Impl final : TrackSink {
       }
       try {
         job.geometry_now = false;
-        if (prepareFrame(frame, job) == Work::Kind::segmented) finishFrame(job, slot, background.image());
+        job.info = slot.info;
+        if (prepareFrame(frame, job) == Work::Kind::segmented) finishFrame(job);
       } catch (...) {  // set-up work (geometry, tracker allocation) on the first ready frame
         std::lock_guard lock(mutex);
         error = std::current_exception();
@@ -489,14 +450,14 @@ struct Pipeline::Impl final : TrackSink {
     publishStatusNow(last_status, last_processed);
   }
 
-  void finishFrame(const Work& job, const camera::FrameSlot& slot, const ImageView16& bg) {
+  void finishFrame(const Work& job) {
     if (job.geometry_now) acceptGeometry();
-    const auto objects = segmenter.finish(job.handoff, viewOf(slot), bg);
+    const auto objects = segmenter.finish(job.handoff);
     const auto& c = segmenter.counters();
     rejected_edge.store(c.rejected_edge, std::memory_order_relaxed);
     rejected_small.store(c.rejected_small, std::memory_order_relaxed);
     rejected_large.store(c.rejected_large, std::memory_order_relaxed);
-    tracker.update(slot.info, objects, frame_width, *this);
+    tracker.update(job.info, objects, frame_width, *this);
   }
 };
 

@@ -174,7 +174,6 @@ Segmenter::Segmenter(const SegmentationConfig& config, double pixel_size_um, dou
   roots_.resize(run_capacity);
   objects_.resize(static_cast<std::size_t>(config.max_objects));
   final_runs_.resize(2 * run_capacity + 64);
-  refined_runs_.resize(run_capacity);
   median_scratch_.assign(detail::kSelectBlock, 0);
   select_kernel_ = detail::kthSmallestKernel();
   const std::size_t bit_rows = h + 2 * (static_cast<std::size_t>(config.opening_radius_px) + 1) + 2;
@@ -212,6 +211,14 @@ double Segmenter::thresholdFor(double noise_sigma) const noexcept {
 // component (box, area, runs, rows with more than one run) are kept at its root and merged when
 // two roots join. Then one forward pass over the runs, in which parent_[i] < i for every
 // non-root, finds each run's root and puts the run at its component's place in the hand-off.
+namespace {
+constexpr int kPrefetchRowsAhead = 2;
+void prefetchRow(const std::uint16_t* row, int width_px) noexcept {
+  constexpr int kLinePx = 64 / static_cast<int>(sizeof(std::uint16_t));
+  for (int x = 0; x < width_px; x += kLinePx) __builtin_prefetch(row + x);
+}
+}  // namespace
+
 void Segmenter::labelBand(const ImageView16& frame, const ImageView16& background, int threshold,
                           SegmentHandoff& out) noexcept {
   const int w = frame.width;
@@ -235,6 +242,11 @@ void Segmenter::labelBand(const ImageView16& frame, const ImageView16& backgroun
   };
   std::int32_t prev_begin = 0, prev_end = 0;  // runs of row y - 1 (none before the band)
   for (int y = y0; y < y1; ++y) {
+    // A frame comes from main memory (a camera's DMA buffer, lent: nobody copied it into a
+    // cache). A row of a 2048-px frame is one 4 KiB page, and the hardware prefetchers stop at
+    // page ends, so each row would start with a stall: ask for the row after next while this
+    // one is thresholded.
+    if (y + kPrefetchRowsAhead < y1) prefetchRow(frame.row(y + kPrefetchRowsAhead), w);
     row_kernel_(frame.row(y), background.row(y), bits, w, t);
     const std::int32_t cur_begin = n;
     std::int32_t p = prev_begin;
@@ -320,23 +332,36 @@ void Segmenter::labelBand(const ImageView16& frame, const ImageView16& backgroun
   out.run_count_ = static_cast<std::size_t>(placed);
 }
 
-// Moves the object's edge to where its difference to the background crosses edge_fraction of
+// Moves each object's edge to where its difference to the background crosses edge_fraction of
 // the object's median difference: for a blurred edge that is where the true outline
 // lies, whatever the detection threshold. Keeps only pixels of the detected component.
-const PixelRun* Segmenter::refineEdge(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t& count,
-                                     const ImageView16& frame, const ImageView16& background, int threshold) noexcept {
-  switch (config_.polarity) {
-    case Polarity::dark: return refineEdgeFor<Polarity::dark>(c, runs, count, frame, background, threshold);
-    case Polarity::bright: return refineEdgeFor<Polarity::bright>(c, runs, count, frame, background, threshold);
-    case Polarity::both: return refineEdgeFor<Polarity::both>(c, runs, count, frame, background, threshold);
+void Segmenter::placeEdges(const ImageView16& frame, const ImageView16& background, SegmentHandoff& out) noexcept {
+  std::size_t placed = 0;  // runs kept so far; never ahead of the component being read
+  for (std::size_t k = 0; k < out.component_count_; ++k) {
+    SegmentHandoff::Component& c = out.components_[k];
+    const PixelRun* runs = out.runs_.data() + c.run_begin;
+    PixelRun* dst = out.runs_.data() + placed;
+    std::size_t kept = c.run_count;
+    switch (config_.polarity) {
+      case Polarity::dark: kept = placeEdgesOf<Polarity::dark>(c, runs, dst, frame, background, out.threshold_); break;
+      case Polarity::bright: kept = placeEdgesOf<Polarity::bright>(c, runs, dst, frame, background, out.threshold_); break;
+      case Polarity::both: kept = placeEdgesOf<Polarity::both>(c, runs, dst, frame, background, out.threshold_); break;
+    }
+    c.run_begin = static_cast<std::uint32_t>(placed);
+    c.run_count = static_cast<std::uint32_t>(kept);
+    placed += kept;
   }
-  return runs;
+  out.run_count_ = placed;
 }
 
 template <Polarity P>
-const PixelRun* Segmenter::refineEdgeFor(const SegmentHandoff::Component& c, const PixelRun* comp_runs,
-                                         std::size_t& comp_run_count, const ImageView16& frame,
-                                         const ImageView16& background, int threshold) noexcept {
+std::size_t Segmenter::placeEdgesOf(const SegmentHandoff::Component& c, const PixelRun* comp_runs, PixelRun* dst,
+                                    const ImageView16& frame, const ImageView16& background, int threshold) noexcept {
+  const std::size_t comp_run_count = c.run_count;
+  auto keepAsDetected = [&] {
+    if (dst != comp_runs) std::memmove(dst, comp_runs, comp_run_count * sizeof(PixelRun));
+    return comp_run_count;
+  };
   auto diff = [](const std::uint16_t* fr, const std::uint16_t* br, int x) -> int {
     const int f = fr[x];
     const int b = br[x];
@@ -364,14 +389,15 @@ const PixelRun* Segmenter::refineEdgeFor(const SegmentHandoff::Component& c, con
       median_scratch_[m++] = static_cast<std::uint16_t>(diff(fr, br, r.x_begin + static_cast<int>(j)));
     j -= len;  // j >= len here unless the block is full, which ends the loop
   }
-  if (m == 0) return comp_runs;
+  if (m == 0) return keepAsDetected();
   std::fill(median_scratch_.begin() + static_cast<long>(m), median_scratch_.end(), std::uint16_t{65535});
   const int median = select_kernel_(median_scratch_.data(), static_cast<int>(m), static_cast<int>(m / 2));
   const int level = std::max(threshold, static_cast<int>(config_.edge_fraction * median));
-  if (level <= threshold || level > 65535) return comp_runs;
+  if (level <= threshold || level > 65535) return keepAsDetected();
   // Move each run's ends inwards to the first pixel beyond `level`: only the rim is read. Pixels
   // inside a run that dip below the level stay (they would be filled as holes anyway), so runs
-  // never split and the interior texture of a cell cannot fragment it.
+  // never split and the interior texture of a cell cannot fragment it. Run k is read before
+  // dst[out] (out <= k) is written, so dst may overlap the runs.
   std::size_t out = 0;
   for (std::size_t k = 0; k < comp_run_count; ++k) {
     const PixelRun r = comp_runs[k];
@@ -381,10 +407,9 @@ const PixelRun* Segmenter::refineEdgeFor(const SegmentHandoff::Component& c, con
     int hi = r.x_end;
     while (lo < hi && diff(fr, br, lo) <= level) ++lo;
     while (hi > lo && diff(fr, br, hi - 1) <= level) --hi;
-    if (hi > lo) refined_runs_[out++] = PixelRun{r.y, lo, hi};
+    if (hi > lo) dst[out++] = PixelRun{r.y, lo, hi};
   }
-  comp_run_count = out;
-  return refined_runs_.data();
+  return out;
 }
 
 bool Segmenter::cleanUp(const SegmentHandoff::Component& c, const PixelRun* comp_runs, std::size_t comp_run_count,
@@ -623,8 +648,7 @@ void Segmenter::cleanUpOneWord(int bw, int bh, bool need_fill) noexcept {
   for (int k = 0; k < r; ++k) morph(false);
 }
 
-std::span<const DetectedObject> Segmenter::finish(const SegmentHandoff& in, const ImageView16& frame,
-                                                  const ImageView16& background) noexcept {
+std::span<const DetectedObject> Segmenter::finish(const SegmentHandoff& in) noexcept {
   object_count_ = 0;
   final_run_count_ = 0;
   ++counters_.frames;
@@ -640,10 +664,7 @@ std::span<const DetectedObject> Segmenter::finish(const SegmentHandoff& in, cons
     o.bbox_y0 = c.y0;
     o.bbox_x1 = c.x1;
     o.bbox_y1 = c.y1;
-    std::size_t run_count = c.run_count;
-    const PixelRun* runs = in.runs_.data() + c.run_begin;
-    if (config_.edge_fraction > 0.0) runs = refineEdge(c, runs, run_count, frame, background, in.threshold_);
-    if (!cleanUp(c, runs, run_count, o)) {
+    if (!cleanUp(c, in.runs_.data() + c.run_begin, c.run_count, o)) {
       final_run_count_ = o.run_begin;  // noise: opened away completely
       continue;
     }
@@ -680,12 +701,13 @@ void Segmenter::prepare(const ImageView16& frame, const ImageView16& background,
   const int t = static_cast<int>(std::floor(threshold_grey));
   out.threshold_ = t;
   labelBand(frame, background, t, out);
+  if (config_.edge_fraction > 0.0) placeEdges(frame, background, out);
 }
 
 std::span<const DetectedObject> Segmenter::segment(const ImageView16& frame, const ImageView16& background,
                                                    double threshold_grey) noexcept {
   prepare(frame, background, threshold_grey, handoff_);
-  return finish(handoff_, frame, background);
+  return finish(handoff_);
 }
 
 }  // namespace parachute::pipeline

@@ -3,8 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <set>
 #include <thread>
+
+#include "detail/SlotQueue.hpp"
 
 namespace parachute::pipeline {
 namespace {
@@ -57,6 +61,87 @@ TEST(FrameRing, PassesSlotsFromProducerToConsumerInOrder) {
   }
   producer.join();
   EXPECT_EQ(expected, 100u);
+}
+
+// The free list's batched wake-up (detail/SlotQueue.hpp). A reader asleep for a batch of 3
+// is not woken by the first value (it is still asleep when its timeout ends), but the third
+// wakes it, and so does a single value pushed with wake_now. The waits are generous: a
+// wake-up that went missing shows as a wait that runs into its 20-s timeout.
+TEST(SlotQueue, ASleepingReaderIsWokenByABatchOrByWakeNowNotByEachValue) {
+  using namespace std::chrono;
+  detail::SlotQueue q(8);
+  std::int32_t v = -1;
+  EXPECT_FALSE(q.tryPop(v));
+  EXPECT_FALSE(q.waitPop(v, microseconds(1000), 3));  // nothing queued: times out
+
+  std::atomic<int> stage{0};
+  std::thread writer([&] {
+    while (stage.load() == 0) std::this_thread::yield();
+    std::this_thread::sleep_for(milliseconds(20));
+    q.push(1);  // not enough for the sleeping reader
+    std::this_thread::sleep_for(milliseconds(200));
+    stage.store(2);
+    q.push(2);
+    q.push(3);  // the third: wakes it
+  });
+  stage.store(1);
+  const auto t0 = steady_clock::now();
+  ASSERT_TRUE(q.waitPop(v, seconds(20), 3));
+  const auto waited = steady_clock::now() - t0;
+  EXPECT_EQ(v, 1);
+  EXPECT_EQ(stage.load(), 2) << "woken by the first value instead of the batch";
+  EXPECT_LT(waited, seconds(10)) << "the batch did not wake the reader";
+  writer.join();
+  ASSERT_TRUE(q.tryPop(v));
+  EXPECT_EQ(v, 2);
+  ASSERT_TRUE(q.tryPop(v));
+  EXPECT_EQ(v, 3);
+
+  std::thread flusher([&] {
+    std::this_thread::sleep_for(milliseconds(20));
+    q.push(4, /*wake_now=*/true);
+  });
+  const auto t1 = steady_clock::now();
+  ASSERT_TRUE(q.waitPop(v, seconds(20), 8));
+  EXPECT_EQ(v, 4);
+  EXPECT_LT(steady_clock::now() - t1, seconds(10)) << "wake_now did not wake the reader";
+  flusher.join();
+}
+
+// Many values through the queue while the reader sleeps for batches of 4 and the writer marks
+// every 7th value wake_now (and the last): all arrive, in order, with no wait running into its
+// timeout (a lost wake-up would cost 20 s).
+TEST(SlotQueue, NoValueIsLostOrHeldBackUnderConcurrentPushesAndWaits) {
+  using namespace std::chrono;
+  constexpr int kValues = 200000;
+  constexpr int kCapacity = 16;
+  detail::SlotQueue q(kCapacity);
+  detail::SlotQueue back(kCapacity);  // the reader returns capacity, as the ring's consumer does
+  for (int i = 0; i < kCapacity; ++i) back.push(i);
+  std::thread writer([&] {
+    std::int32_t token = -1;
+    for (int n = 0; n < kValues; ++n) {
+      while (!back.waitPop(token, seconds(20), 2)) {}
+      q.push(n, n % 7 == 0 || n + 1 == kValues);
+    }
+  });
+  const auto t0 = steady_clock::now();
+  int expected = 0;
+  int timeouts = 0;
+  while (expected < kValues) {
+    std::int32_t v = -1;
+    if (!q.waitPop(v, seconds(20), 4)) {
+      ++timeouts;
+      break;
+    }
+    ASSERT_EQ(v, expected);
+    ++expected;
+    back.push(0);
+  }
+  writer.join();
+  EXPECT_EQ(expected, kValues);
+  EXPECT_EQ(timeouts, 0);
+  EXPECT_LT(steady_clock::now() - t0, seconds(20));
 }
 
 }  // namespace

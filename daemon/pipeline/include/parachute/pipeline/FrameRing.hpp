@@ -46,8 +46,10 @@ class FrameRing {
 
   // Producer.
   bool tryAcquireFree(std::int32_t& index) noexcept;
-  /// Blocks up to `timeout` for a free slot (back-pressure). False on timeout.
-  bool waitAcquireFree(std::int32_t& index, std::chrono::microseconds timeout) noexcept;
+  /// Blocks up to `timeout` for a free slot (back-pressure). False on timeout. Finding none, it
+  /// sleeps until `wake_at_free` slots are free (a batch: one wake-up per batch, not per slot);
+  /// the caller keeps that at most the slots the consumer gives back without new frames.
+  bool waitAcquireFree(std::int32_t& index, std::chrono::microseconds timeout, int wake_at_free = 1) noexcept;
   void pushFull(std::int32_t index) noexcept;
 
   // Consumer.

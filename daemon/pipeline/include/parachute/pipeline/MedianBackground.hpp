@@ -50,10 +50,6 @@ class MedianBackground {
   /// rows outside keep their last median. Default: every row. Never allocates.
   void setRowRange(int row_begin, int row_end) noexcept;
 
-  /// Rows [first, second) of image() that the last update() rewrote (empty when none): what a
-  /// copy of the median image kept on another thread needs to follow it exactly.
-  std::pair<int, int> changedRows() const noexcept { return {changed_begin_, changed_end_}; }
-
   /// Replaces the history with one image (a given background, e.g. for parachute-measure).
   void setImage(const ImageView16& background) noexcept;
 
@@ -74,8 +70,6 @@ class MedianBackground {
   int next_row_ = 0;       // row recomputation cursor within a cycle; == row_end_ when idle
   int cycle_step_ = 0;     // frames into the current recompute cycle
   double noise_sigma_ = 0.0;
-  int changed_begin_ = 0;  // rows of median_ rewritten by the last update()
-  int changed_end_ = 0;
 
   std::vector<std::uint16_t> history_;   // [m][height][width]
   std::vector<std::uint16_t> median_;    // [height][width]

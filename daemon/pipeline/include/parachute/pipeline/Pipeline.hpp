@@ -7,11 +7,11 @@
 //                                     aggregation -> ResultPublisher (publishCell /
 //                                     publishTrajectory / publishStatus)
 // With PipelineConfig::analysis_threads = 2 the analysis is split over two threads:
-//   pixel thread "pc-pixels":         background update, threshold pass, labelling
-//                                     (Segmenter::prepare) -> hand-off queue
-//   analysis thread "pc-analysis":    edge placement, clean-up, moments (Segmenter::finish)
-//                                     against its own copy of the median image, kept frame by
-//                                     frame -> tracking -> aggregation -> publisher
+//   pixel thread "pc-pixels":         background update, threshold pass, labelling, edge
+//                                     placement (Segmenter::prepare); gives the slot back
+//                                     -> hand-off queue
+//   analysis thread "pc-analysis":    clean-up, moments (Segmenter::finish; no pixels read)
+//                                     -> tracking -> aggregation -> publisher
 // Frames pass each stage in order; the results are those of running the stages one after the
 // other on one thread, bit for bit. The hand-off queue holds up to 8 prepared frames (fewer
 // with a smaller ring); when it is full the pixel thread waits and the ring fills behind it.
@@ -22,8 +22,9 @@
 // frames_in == frames_processed + frames_dropped + frames_corrupt + frames_in_flight.
 //
 // Zero-copy: the ring's slots accept lent frames (camera::FrameSlot). A camera that lends its
-// own buffer is given it back (Camera::returnFrame, from the analysis thread) as soon as the
-// frame has been analysed, or at once on the acquisition thread when the frame is dropped; every
+// own buffer is given it back (Camera::returnFrame, from the thread that read its pixels last:
+// the analysis thread, or the pixel thread with two) as soon as its pixels have been read, or at
+// once on the acquisition thread when the frame is dropped; every
 // lent frame is returned exactly once, also when the run stops or fails.
 //
 // Ownership: the Pipeline borrows the camera, the surface and the publisher; they must outlive

@@ -67,9 +67,9 @@ struct SegmentationCounters {
 class Segmenter;
 
 /// The first half of one frame's segmentation (Segmenter::prepare: the threshold pass over the
-/// band and the labelling), handed to the second half (Segmenter::finish: edge placement,
-/// clean-up, moments, statuses): the frame's components in top-left order with their detected
-/// runs and the threshold used. Preallocated for the largest frame of the segmenter that made it
+/// band, the labelling and the edge placement), handed to the second half (Segmenter::finish:
+/// clean-up, moments, statuses): the frame's components in top-left order with their runs (edges
+/// placed) and the threshold used. It holds no pixels: finish() never reads the frame. Preallocated for the largest frame of the segmenter that made it
 /// (Segmenter::makeHandoff); nothing is allocated per frame. Not thread-safe; hand it from one
 /// thread to another through a queue (release/acquire).
 class SegmentHandoff {
@@ -81,7 +81,7 @@ class SegmentHandoff {
   friend class Segmenter;
   struct Component {
     int x0, y0, x1, y1;           // bounding box of the detected component (before clean-up)
-    std::uint32_t run_begin;      // its detected runs: runs_[run_begin, run_begin + run_count)
+    std::uint32_t run_begin;      // its runs, edges placed: runs_[run_begin, run_begin + run_count)
     std::uint32_t run_count;
     double raw_area_px;           // pixels of the detected runs
     bool touches_edge;
@@ -119,17 +119,17 @@ class Segmenter {
                                           double threshold_grey) noexcept;
 
   /// segment() in two halves, for a pipeline that runs them on two threads: prepare() makes the
-  /// threshold pass over the band and labels the runs into `out`; finish() places the edges
-  /// (reading the same frame and the same background again, around each object only), cleans
-  /// up, measures and counts, and returns what segment() would have returned for that frame,
-  /// bit for bit. finish() must see the frame and background exactly as prepare() saw them, and
-  /// hand-offs are finished in the order they were prepared. Thread safety: prepare() and
-  /// setBand() on one thread and finish() (and runs(), counters()) on another may run at the
-  /// same time; they touch disjoint state. Neither throws nor allocates.
+  /// threshold pass over the band, labels the runs and places each object's edges (reading the
+  /// pixels around each object again while they are still in this core's cache) into `out`;
+  /// finish() cleans up, measures and counts, and returns what segment() would have returned
+  /// for that frame, bit for bit. finish() reads no pixels: once prepare() has returned, the
+  /// frame may go back to the camera. Hand-offs are finished in the order they were prepared.
+  /// Thread safety: prepare() and setBand() on one thread and finish() (and runs(), counters())
+  /// on another may run at the same time; they touch disjoint state. Neither throws nor
+  /// allocates.
   void prepare(const ImageView16& frame, const ImageView16& background, double threshold_grey,
                SegmentHandoff& out) noexcept;
-  std::span<const DetectedObject> finish(const SegmentHandoff& in, const ImageView16& frame,
-                                         const ImageView16& background) noexcept;
+  std::span<const DetectedObject> finish(const SegmentHandoff& in) noexcept;
   /// A hand-off sized for this segmenter's largest frame (allocates; at set-up).
   SegmentHandoff makeHandoff() const;
 
@@ -141,13 +141,14 @@ class Segmenter {
   // prepare(): threshold pass, runs and labelling in one sweep; fills `out`.
   void labelBand(const ImageView16& frame, const ImageView16& background, int threshold,
                  SegmentHandoff& out) noexcept;
-  // Edge placement of one component's runs: returns the runs to use (`runs` itself when they
-  // stay, else refined_runs_) and their count in `count`.
-  const PixelRun* refineEdge(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t& count,
-                             const ImageView16& frame, const ImageView16& background, int threshold) noexcept;
+  // prepare(): edge placement of every component of `out`, its runs rewritten in place (a run
+  // only shrinks or goes; a component's runs stay contiguous, in order).
+  void placeEdges(const ImageView16& frame, const ImageView16& background, SegmentHandoff& out) noexcept;
+  // One component's runs: writes the placed runs to `dst` (which may be `runs` itself or lie
+  // before it in the same array) and returns their count.
   template <Polarity P>
-  const PixelRun* refineEdgeFor(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t& count,
-                                const ImageView16& frame, const ImageView16& background, int threshold) noexcept;
+  std::size_t placeEdgesOf(const SegmentHandoff::Component& c, const PixelRun* runs, PixelRun* dst,
+                           const ImageView16& frame, const ImageView16& background, int threshold) noexcept;
   bool cleanUp(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t run_count,
                DetectedObject& out) noexcept;
   void cleanUpOneWord(int bw, int bh, bool need_fill) noexcept;
@@ -183,8 +184,7 @@ class Segmenter {
   std::vector<std::int32_t> roots_;        // run indices that started a component, ascending
   std::vector<DetectedObject> objects_;
   std::size_t object_count_ = 0;
-  std::vector<PixelRun> refined_runs_;     // finish(): scratch of refineEdge
-  // finish(): sampled differences (edge level), a block of detail::kSelectBlock, padded with 65535.
+  // prepare(): sampled differences (edge level), a block of detail::kSelectBlock, padded with 65535.
   std::vector<std::uint16_t> median_scratch_;
   using SelectKernel = std::uint16_t (*)(const std::uint16_t*, int, int) noexcept;
   SelectKernel select_kernel_ = nullptr;  // detail/SmallSelect.hpp, for this CPU
@@ -193,8 +193,8 @@ class Segmenter {
   // Bit-mask scratch of one component: rows x words (64 px per word).
   std::vector<std::uint64_t> bits_, bits_tmp_, bits_reach_;
   SegmentHandoff handoff_;                 // segment()'s own, between its two halves
-  // State of prepare() (row_bits_, raw_runs_ to roots_, the band) and of finish() (counters_,
-  // objects_, refined_runs_, median_scratch_, final_runs_, the bit masks) is disjoint; the
+  // State of prepare() (row_bits_, raw_runs_ to roots_, median_scratch_, the band) and of
+  // finish() (counters_, objects_, final_runs_, the bit masks) is disjoint; the
   // kernels and odd_square_sums_ are set at construction and only read after.
 };
 
