@@ -320,8 +320,9 @@ struct Pipeline::Impl final : TrackSink {
     publisher.publishStatus(snapshot());
   }
 
-  // --- pixel thread: background update, threshold pass over the band, labelling, edge
-  // placement; the slot goes back to the ring and the prepared frame on to the analysis thread.
+  // --- pixel thread: background update, threshold pass over the band, labelling, the detected
+  // pixels' differences; the slot goes back to the ring and the prepared frame on to the
+  // analysis thread.
   void pixels() noexcept {
     startThread("pc-pixels", 0);
     bool failed = false;
@@ -373,8 +374,9 @@ struct Pipeline::Impl final : TrackSink {
     return Work::Kind::segmented;
   }
 
-  // --- analysis thread: the rest of the segmentation (clean-up, moments), tracking,
-  // measurement, publishing. It reads no pixels (the pixel thread gave the slot back).
+  // --- analysis thread: the rest of the segmentation (edge placement from the stored
+  // differences, clean-up, moments), tracking, measurement, publishing. It reads no pixels (the
+  // pixel thread gave the slot back).
   void analyse() noexcept {
     startThread("pc-analysis", 0);
     auto last_status = Clock::now();

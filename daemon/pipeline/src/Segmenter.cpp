@@ -169,6 +169,7 @@ Segmenter::Segmenter(const SegmentationConfig& config, double pixel_size_um, dou
   }
   const std::size_t run_capacity = h * (w / 2 + 1);
   raw_runs_.resize(run_capacity);
+  refined_runs_.resize(run_capacity);
   parent_.resize(run_capacity);
   root_stats_.resize(run_capacity);
   roots_.resize(run_capacity);
@@ -191,6 +192,7 @@ SegmentHandoff Segmenter::makeHandoff() const {
   const std::size_t hh = static_cast<std::size_t>(max_height_);
   const std::size_t run_capacity = hh * (w / 2 + 1);
   h.runs_.resize(run_capacity);
+  h.diffs_.resize(w * hh);  // every pixel of the largest frame could be detected
   h.components_.resize(std::min(run_capacity, w * hh / static_cast<std::size_t>(kNoiseAreaPx) + 1));
   return h;
 }
@@ -213,9 +215,13 @@ double Segmenter::thresholdFor(double noise_sigma) const noexcept {
 // non-root, finds each run's root and puts the run at its component's place in the hand-off.
 namespace {
 constexpr int kPrefetchRowsAhead = 2;
-void prefetchRow(const std::uint16_t* row, int width_px) noexcept {
+// The row is thresholded in chunks of this many pixels (a multiple of 64: whole words of
+// bits), each after asking for the same stretch of the row after next, so that the prefetches
+// are spread over the row instead of filling the memory queue in one burst (which stalled).
+constexpr int kChunkPx = 512;
+void prefetchStretch(const std::uint16_t* row, int n_px) noexcept {
   constexpr int kLinePx = 64 / static_cast<int>(sizeof(std::uint16_t));
-  for (int x = 0; x < width_px; x += kLinePx) __builtin_prefetch(row + x);
+  for (int x = 0; x < n_px; x += kLinePx) __builtin_prefetch(row + x);
 }
 }  // namespace
 
@@ -246,8 +252,16 @@ void Segmenter::labelBand(const ImageView16& frame, const ImageView16& backgroun
     // cache). A row of a 2048-px frame is one 4 KiB page, and the hardware prefetchers stop at
     // page ends, so each row would start with a stall: ask for the row after next while this
     // one is thresholded.
-    if (y + kPrefetchRowsAhead < y1) prefetchRow(frame.row(y + kPrefetchRowsAhead), w);
-    row_kernel_(frame.row(y), background.row(y), bits, w, t);
+    {
+      const std::uint16_t* ahead = y + kPrefetchRowsAhead < y1 ? frame.row(y + kPrefetchRowsAhead) : nullptr;
+      const std::uint16_t* fr = frame.row(y);
+      const std::uint16_t* br = background.row(y);
+      for (int x0 = 0; x0 < w; x0 += kChunkPx) {
+        const int chunk = std::min(kChunkPx, w - x0);
+        if (ahead != nullptr) prefetchStretch(ahead + x0, chunk);
+        row_kernel_(fr + x0, br + x0, bits + x0 / 64, chunk, t);
+      }
+    }
     const std::int32_t cur_begin = n;
     std::int32_t p = prev_begin;
     scanBitRuns(bits, words, [&](int xb, int xe) {
@@ -332,43 +346,52 @@ void Segmenter::labelBand(const ImageView16& frame, const ImageView16& backgroun
   out.run_count_ = static_cast<std::size_t>(placed);
 }
 
-// Moves each object's edge to where its difference to the background crosses edge_fraction of
-// the object's median difference: for a blurred edge that is where the true outline
-// lies, whatever the detection threshold. Keeps only pixels of the detected component.
-void Segmenter::placeEdges(const ImageView16& frame, const ImageView16& background, SegmentHandoff& out) noexcept {
-  std::size_t placed = 0;  // runs kept so far; never ahead of the component being read
-  for (std::size_t k = 0; k < out.component_count_; ++k) {
-    SegmentHandoff::Component& c = out.components_[k];
-    const PixelRun* runs = out.runs_.data() + c.run_begin;
-    PixelRun* dst = out.runs_.data() + placed;
-    std::size_t kept = c.run_count;
-    switch (config_.polarity) {
-      case Polarity::dark: kept = placeEdgesOf<Polarity::dark>(c, runs, dst, frame, background, out.threshold_); break;
-      case Polarity::bright: kept = placeEdgesOf<Polarity::bright>(c, runs, dst, frame, background, out.threshold_); break;
-      case Polarity::both: kept = placeEdgesOf<Polarity::both>(c, runs, dst, frame, background, out.threshold_); break;
-    }
-    c.run_begin = static_cast<std::uint32_t>(placed);
-    c.run_count = static_cast<std::uint32_t>(kept);
-    placed += kept;
+// Each detected pixel's difference to the background, in the object's polarity, run after run:
+// all that edge placement reads, stored while the frame's rows are still in this core's cache
+// so that finish() (maybe on another core) reads no pixels.
+void Segmenter::storeDifferences(const ImageView16& frame, const ImageView16& background,
+                                 SegmentHandoff& out) noexcept {
+  switch (config_.polarity) {
+    case Polarity::dark: storeDifferencesFor<Polarity::dark>(frame, background, out); break;
+    case Polarity::bright: storeDifferencesFor<Polarity::bright>(frame, background, out); break;
+    case Polarity::both: storeDifferencesFor<Polarity::both>(frame, background, out); break;
   }
-  out.run_count_ = placed;
 }
 
 template <Polarity P>
-std::size_t Segmenter::placeEdgesOf(const SegmentHandoff::Component& c, const PixelRun* comp_runs, PixelRun* dst,
-                                    const ImageView16& frame, const ImageView16& background, int threshold) noexcept {
-  const std::size_t comp_run_count = c.run_count;
-  auto keepAsDetected = [&] {
-    if (dst != comp_runs) std::memmove(dst, comp_runs, comp_run_count * sizeof(PixelRun));
-    return comp_run_count;
-  };
-  auto diff = [](const std::uint16_t* fr, const std::uint16_t* br, int x) -> int {
-    const int f = fr[x];
-    const int b = br[x];
-    if constexpr (P == Polarity::dark) return b - f;
-    else if constexpr (P == Polarity::bright) return f - b;
-    else return f > b ? f - b : b - f;
-  };
+void Segmenter::storeDifferencesFor(const ImageView16& frame, const ImageView16& background,
+                                    SegmentHandoff& out) noexcept {
+  std::uint16_t* d = out.diffs_.data();
+  std::uint32_t n = 0;
+  for (std::size_t k = 0; k < out.component_count_; ++k) {
+    SegmentHandoff::Component& c = out.components_[k];
+    c.diff_begin = n;
+    const PixelRun* runs = out.runs_.data() + c.run_begin;
+    for (std::uint32_t i = 0; i < c.run_count; ++i) {
+      const PixelRun& r = runs[i];
+      const std::uint16_t* fr = frame.row(r.y);
+      const std::uint16_t* br = background.row(r.y);
+      std::uint16_t* dst = d + n;
+      const int len = r.x_end - r.x_begin;
+      // Every pixel of a run is above the threshold, so the difference is positive and fits.
+      for (int x = 0; x < len; ++x) {
+        const int f = fr[r.x_begin + x];
+        const int b = br[r.x_begin + x];
+        if constexpr (P == Polarity::dark) dst[x] = static_cast<std::uint16_t>(b - f);
+        else if constexpr (P == Polarity::bright) dst[x] = static_cast<std::uint16_t>(f - b);
+        else dst[x] = static_cast<std::uint16_t>(f > b ? f - b : b - f);
+      }
+      n += static_cast<std::uint32_t>(len);
+    }
+  }
+}
+
+// Moves the object's edge to where its difference to the background crosses edge_fraction of
+// the object's median difference: for a blurred edge that is where the true outline
+// lies, whatever the detection threshold. Keeps only pixels of the detected component.
+const PixelRun* Segmenter::placeEdges(const SegmentHandoff::Component& c, const PixelRun* comp_runs,
+                                      std::size_t& comp_run_count, const std::uint16_t* diffs,
+                                      int threshold) noexcept {
   // Every sample is a detected pixel, so its difference lies in (threshold, 65535]: it fits the
   // 16-bit block of the exact selection (detail/SmallSelect.hpp), which gives the value
   // std::nth_element would.
@@ -377,39 +400,31 @@ std::size_t Segmenter::placeEdgesOf(const SegmentHandoff::Component& c, const Pi
   // of a body with 15 % texture and noise give the level to about 3 %).
   const auto area = static_cast<std::size_t>(c.raw_area_px);
   const std::size_t stride = std::max<std::size_t>(1, area / 49);
-  // Every stride-th pixel of the runs taken in order: j is the next one's offset from the start
-  // of the current run (the pixels before it so far, plus j, are a multiple of stride).
-  std::size_t m = 0, j = 0;
-  for (std::size_t k = 0; k < comp_run_count && m < median_scratch_.size(); ++k) {
-    const PixelRun& r = comp_runs[k];
-    const std::uint16_t* fr = frame.row(r.y);
-    const std::uint16_t* br = background.row(r.y);
-    const auto len = static_cast<std::size_t>(r.x_end - r.x_begin);
-    for (; j < len && m < median_scratch_.size(); j += stride)
-      median_scratch_[m++] = static_cast<std::uint16_t>(diff(fr, br, r.x_begin + static_cast<int>(j)));
-    j -= len;  // j >= len here unless the block is full, which ends the loop
-  }
-  if (m == 0) return keepAsDetected();
+  // Every stride-th pixel of the runs taken in order, i.e. every stride-th stored difference.
+  std::size_t m = 0;
+  for (std::size_t i = 0; i < area && m < median_scratch_.size(); i += stride) median_scratch_[m++] = diffs[i];
+  if (m == 0) return comp_runs;
   std::fill(median_scratch_.begin() + static_cast<long>(m), median_scratch_.end(), std::uint16_t{65535});
   const int median = select_kernel_(median_scratch_.data(), static_cast<int>(m), static_cast<int>(m / 2));
   const int level = std::max(threshold, static_cast<int>(config_.edge_fraction * median));
-  if (level <= threshold || level > 65535) return keepAsDetected();
+  if (level <= threshold || level > 65535) return comp_runs;
   // Move each run's ends inwards to the first pixel beyond `level`: only the rim is read. Pixels
   // inside a run that dip below the level stay (they would be filled as holes anyway), so runs
-  // never split and the interior texture of a cell cannot fragment it. Run k is read before
-  // dst[out] (out <= k) is written, so dst may overlap the runs.
+  // never split and the interior texture of a cell cannot fragment it.
   std::size_t out = 0;
+  const std::uint16_t* run_diffs = diffs;
   for (std::size_t k = 0; k < comp_run_count; ++k) {
-    const PixelRun r = comp_runs[k];
-    const std::uint16_t* fr = frame.row(r.y);
-    const std::uint16_t* br = background.row(r.y);
-    int lo = r.x_begin;
-    int hi = r.x_end;
-    while (lo < hi && diff(fr, br, lo) <= level) ++lo;
-    while (hi > lo && diff(fr, br, hi - 1) <= level) --hi;
-    if (hi > lo) dst[out++] = PixelRun{r.y, lo, hi};
+    const PixelRun& r = comp_runs[k];
+    const int len = r.x_end - r.x_begin;
+    int lo = 0;
+    int hi = len;
+    while (lo < hi && run_diffs[lo] <= level) ++lo;
+    while (hi > lo && run_diffs[hi - 1] <= level) --hi;
+    if (hi > lo) refined_runs_[out++] = PixelRun{r.y, r.x_begin + lo, r.x_begin + hi};
+    run_diffs += len;
   }
-  return out;
+  comp_run_count = out;
+  return refined_runs_.data();
 }
 
 bool Segmenter::cleanUp(const SegmentHandoff::Component& c, const PixelRun* comp_runs, std::size_t comp_run_count,
@@ -664,7 +679,11 @@ std::span<const DetectedObject> Segmenter::finish(const SegmentHandoff& in) noex
     o.bbox_y0 = c.y0;
     o.bbox_x1 = c.x1;
     o.bbox_y1 = c.y1;
-    if (!cleanUp(c, in.runs_.data() + c.run_begin, c.run_count, o)) {
+    std::size_t run_count = c.run_count;
+    const PixelRun* runs = in.runs_.data() + c.run_begin;
+    if (config_.edge_fraction > 0.0)
+      runs = placeEdges(c, runs, run_count, in.diffs_.data() + c.diff_begin, in.threshold_);
+    if (!cleanUp(c, runs, run_count, o)) {
       final_run_count_ = o.run_begin;  // noise: opened away completely
       continue;
     }
@@ -701,7 +720,7 @@ void Segmenter::prepare(const ImageView16& frame, const ImageView16& background,
   const int t = static_cast<int>(std::floor(threshold_grey));
   out.threshold_ = t;
   labelBand(frame, background, t, out);
-  if (config_.edge_fraction > 0.0) placeEdges(frame, background, out);
+  if (config_.edge_fraction > 0.0) storeDifferences(frame, background, out);
 }
 
 std::span<const DetectedObject> Segmenter::segment(const ImageView16& frame, const ImageView16& background,

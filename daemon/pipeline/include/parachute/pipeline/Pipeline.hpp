@@ -7,11 +7,11 @@
 //                                     aggregation -> ResultPublisher (publishCell /
 //                                     publishTrajectory / publishStatus)
 // With PipelineConfig::analysis_threads = 2 the analysis is split over two threads:
-//   pixel thread "pc-pixels":         background update, threshold pass, labelling, edge
-//                                     placement (Segmenter::prepare); gives the slot back
-//                                     -> hand-off queue
-//   analysis thread "pc-analysis":    clean-up, moments (Segmenter::finish; no pixels read)
-//                                     -> tracking -> aggregation -> publisher
+//   pixel thread "pc-pixels":         background update, threshold pass, labelling, the
+//                                     detected pixels' differences (Segmenter::prepare);
+//                                     gives the slot back -> hand-off queue
+//   analysis thread "pc-analysis":    edge placement, clean-up, moments (Segmenter::finish;
+//                                     no pixels read) -> tracking -> aggregation -> publisher
 // Frames pass each stage in order; the results are those of running the stages one after the
 // other on one thread, bit for bit. The hand-off queue holds up to 8 prepared frames (fewer
 // with a smaller ring); when it is full the pixel thread waits and the ring fills behind it.

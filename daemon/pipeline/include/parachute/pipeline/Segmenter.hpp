@@ -67,9 +67,10 @@ struct SegmentationCounters {
 class Segmenter;
 
 /// The first half of one frame's segmentation (Segmenter::prepare: the threshold pass over the
-/// band, the labelling and the edge placement), handed to the second half (Segmenter::finish:
-/// clean-up, moments, statuses): the frame's components in top-left order with their runs (edges
-/// placed) and the threshold used. It holds no pixels: finish() never reads the frame. Preallocated for the largest frame of the segmenter that made it
+/// band and the labelling), handed to the second half (Segmenter::finish: edge placement,
+/// clean-up, moments, statuses): the frame's components in top-left order with their detected
+/// runs, each detected pixel's difference to the background (all that edge placement reads), and
+/// the threshold used. finish() never reads the frame or the background. Preallocated for the largest frame of the segmenter that made it
 /// (Segmenter::makeHandoff); nothing is allocated per frame. Not thread-safe; hand it from one
 /// thread to another through a queue (release/acquire).
 class SegmentHandoff {
@@ -81,8 +82,9 @@ class SegmentHandoff {
   friend class Segmenter;
   struct Component {
     int x0, y0, x1, y1;           // bounding box of the detected component (before clean-up)
-    std::uint32_t run_begin;      // its runs, edges placed: runs_[run_begin, run_begin + run_count)
+    std::uint32_t run_begin;      // its detected runs: runs_[run_begin, run_begin + run_count)
     std::uint32_t run_count;
+    std::uint32_t diff_begin;     // their pixels' differences, run after run: diffs_[diff_begin, ...)
     double raw_area_px;           // pixels of the detected runs
     bool touches_edge;
     bool multi_run_rows;          // some row has more than one detected run (hole candidates)
@@ -91,6 +93,7 @@ class SegmentHandoff {
   std::size_t component_count_ = 0;
   std::vector<PixelRun> runs_;
   std::size_t run_count_ = 0;
+  std::vector<std::uint16_t> diffs_;  // |frame - background| in the object's polarity (> threshold_)
   int threshold_ = 0;             // grey levels, as used by the threshold pass
   bool valid_ = false;            // false: the frame did not fit the segmenter (no objects)
 };
@@ -119,11 +122,12 @@ class Segmenter {
                                           double threshold_grey) noexcept;
 
   /// segment() in two halves, for a pipeline that runs them on two threads: prepare() makes the
-  /// threshold pass over the band, labels the runs and places each object's edges (reading the
-  /// pixels around each object again while they are still in this core's cache) into `out`;
-  /// finish() cleans up, measures and counts, and returns what segment() would have returned
-  /// for that frame, bit for bit. finish() reads no pixels: once prepare() has returned, the
-  /// frame may go back to the camera. Hand-offs are finished in the order they were prepared.
+  /// threshold pass over the band, labels the runs and stores each detected pixel's difference
+  /// to the background (read while the rows are still in this core's cache) into `out`;
+  /// finish() places the edges from those differences, cleans up, measures and counts, and
+  /// returns what segment() would have returned for that frame, bit for bit. finish() reads no
+  /// pixels: once prepare() has returned, the frame may go back to the camera and the background
+  /// may move on. Hand-offs are finished in the order they were prepared.
   /// Thread safety: prepare() and setBand() on one thread and finish() (and runs(), counters())
   /// on another may run at the same time; they touch disjoint state. Neither throws nor
   /// allocates.
@@ -141,14 +145,14 @@ class Segmenter {
   // prepare(): threshold pass, runs and labelling in one sweep; fills `out`.
   void labelBand(const ImageView16& frame, const ImageView16& background, int threshold,
                  SegmentHandoff& out) noexcept;
-  // prepare(): edge placement of every component of `out`, its runs rewritten in place (a run
-  // only shrinks or goes; a component's runs stay contiguous, in order).
-  void placeEdges(const ImageView16& frame, const ImageView16& background, SegmentHandoff& out) noexcept;
-  // One component's runs: writes the placed runs to `dst` (which may be `runs` itself or lie
-  // before it in the same array) and returns their count.
+  // prepare(): every detected pixel's difference to the background, into out.diffs_.
+  void storeDifferences(const ImageView16& frame, const ImageView16& background, SegmentHandoff& out) noexcept;
   template <Polarity P>
-  std::size_t placeEdgesOf(const SegmentHandoff::Component& c, const PixelRun* runs, PixelRun* dst,
-                           const ImageView16& frame, const ImageView16& background, int threshold) noexcept;
+  void storeDifferencesFor(const ImageView16& frame, const ImageView16& background, SegmentHandoff& out) noexcept;
+  // finish(): edge placement of one component from its stored differences: returns the runs to
+  // use (`runs` itself when they stay, else refined_runs_) and their count in `count`.
+  const PixelRun* placeEdges(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t& count,
+                             const std::uint16_t* diffs, int threshold) noexcept;
   bool cleanUp(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t run_count,
                DetectedObject& out) noexcept;
   void cleanUpOneWord(int bw, int bh, bool need_fill) noexcept;
@@ -184,7 +188,8 @@ class Segmenter {
   std::vector<std::int32_t> roots_;        // run indices that started a component, ascending
   std::vector<DetectedObject> objects_;
   std::size_t object_count_ = 0;
-  // prepare(): sampled differences (edge level), a block of detail::kSelectBlock, padded with 65535.
+  std::vector<PixelRun> refined_runs_;     // finish(): scratch of placeEdges
+  // finish(): sampled differences (edge level), a block of detail::kSelectBlock, padded with 65535.
   std::vector<std::uint16_t> median_scratch_;
   using SelectKernel = std::uint16_t (*)(const std::uint16_t*, int, int) noexcept;
   SelectKernel select_kernel_ = nullptr;  // detail/SmallSelect.hpp, for this CPU
@@ -193,8 +198,8 @@ class Segmenter {
   // Bit-mask scratch of one component: rows x words (64 px per word).
   std::vector<std::uint64_t> bits_, bits_tmp_, bits_reach_;
   SegmentHandoff handoff_;                 // segment()'s own, between its two halves
-  // State of prepare() (row_bits_, raw_runs_ to roots_, median_scratch_, the band) and of
-  // finish() (counters_, objects_, final_runs_, the bit masks) is disjoint; the
+  // State of prepare() (row_bits_, raw_runs_ to roots_, the band) and of finish() (counters_,
+  // objects_, refined_runs_, median_scratch_, final_runs_, the bit masks) is disjoint; the
   // kernels and odd_square_sums_ are set at construction and only read after.
 };
 
