@@ -70,6 +70,59 @@ TEST(Segmenter, FindsSeveralCellsInANoisyFrame) {
   EXPECT_EQ(accepted, 10);
 }
 
+// The contract of the two halves: finish() reads no pixels. Prepared, the frame and the
+// background are overwritten (the camera has its buffer back, the background moved on); the
+// finished objects, runs and shape descriptors are still those of segment() on the original
+// images, bit for bit, with edge placement on (the default) and the blurred, noisy cells of a
+// real frame.
+TEST(Segmenter, FinishReadsNoPixelsAndGivesWhatSegmentGives) {
+  const int w = 2048, h = 48;
+  cv::Mat bg = test::channelBackground(w, h, 13, 35, 0);
+  cv::Mat frame = bg.clone();
+  for (int k = 0; k < 10; ++k) test::drawCell(frame, 100 + 190 * k, 24, 14 - k % 3, 9);
+  {  // blur the cells, not the channel walls of the background
+    cv::Mat f32, b32;
+    frame.convertTo(f32, CV_32F);
+    bg.convertTo(b32, CV_32F);
+    cv::Mat cells = f32 - b32;
+    cv::GaussianBlur(cells, cells, cv::Size(5, 5), 1.2);
+    cv::Mat blurred = b32 + cells;
+    blurred.convertTo(frame, CV_16U);
+  }
+  std::mt19937 rng(3);
+  test::addNoise(frame, 150.0, rng);
+  SegmentationConfig c;
+  ASSERT_GT(c.edge_fraction, 0.0);
+  Segmenter whole(c, 0.325, 7.0, w, h), halves(c, 0.325, 7.0, w, h);
+  whole.setBand(10, 38);
+  halves.setBand(10, 38);
+  const double threshold = whole.thresholdFor(150.0);
+  const auto expected = whole.segment(view(frame), view(bg), threshold);
+  ASSERT_GE(expected.size(), 10u);
+
+  SegmentHandoff handoff = halves.makeHandoff();
+  halves.prepare(view(frame), view(bg), threshold, handoff);
+  frame.setTo(cv::Scalar(0));
+  bg.setTo(cv::Scalar(65535));  // had finish() read either, every object would change or vanish
+  const auto got = halves.finish(handoff);
+  ASSERT_EQ(got.size(), expected.size());
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].status, expected[i].status) << i;
+    EXPECT_EQ(got[i].run_count, expected[i].run_count) << i;
+    EXPECT_EQ(got[i].shape.area_px2, expected[i].shape.area_px2) << i;
+    EXPECT_EQ(got[i].shape.centroid_x_px, expected[i].shape.centroid_x_px) << i;
+    EXPECT_EQ(got[i].shape.taylor_deformation, expected[i].shape.taylor_deformation) << i;
+  }
+  const auto runs_got = halves.runs();
+  const auto runs_expected = whole.runs();
+  ASSERT_EQ(runs_got.size(), runs_expected.size());
+  for (std::size_t k = 0; k < runs_got.size(); ++k) {
+    EXPECT_EQ(runs_got[k].y, runs_expected[k].y);
+    EXPECT_EQ(runs_got[k].x_begin, runs_expected[k].x_begin);
+    EXPECT_EQ(runs_got[k].x_end, runs_expected[k].x_end);
+  }
+}
+
 TEST(Segmenter, DarkPolarityIgnoresBrightHalos) {
   cv::Mat bg(60, 100, CV_16U, cv::Scalar(test::kChannelGrey));
   cv::Mat frame = bg.clone();
