@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 // A ring of preallocated frame slots, handed between the acquisition thread (producer) and the
-// analysis thread (consumer) by slot index through two lock-free SPSC queues (moodycamel's
-// BlockingReaderWriterQueue): `free` (consumer -> producer) and `full` (producer -> consumer).
+// analysis thread (consumer) by slot index through two lock-free SPSC queues: `full`
+// (producer -> consumer; moodycamel's BlockingReaderWriterQueue, a wake-up per frame) and `free`
+// (consumer -> producer; detail::SlotQueue, whose waiting producer is woken once per batch).
 // Index kEndOfStream in the full queue tells the consumer that no frame follows.
 //
-// Waiting uses the queues' semaphores (a short bounded spin, then the OS): no busy-spinning.
+// Waiting sleeps in the OS (full: the queue's semaphore, after a short bounded spin; free: a
+// condition variable): no busy-spinning.
 // Thread safety: exactly one producer thread calls acquire*/pushFull/scratch, exactly one
 // consumer thread calls popFull/release. Allocates in the constructor only.
 //
