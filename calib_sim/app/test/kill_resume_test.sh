@@ -7,20 +7,23 @@ set -eu
 sim=$1 sweep=$2 out=$3
 rm -rf "$out"
 mkdir -p "$out"
-sets="--set run.max_steps=1500"
+# Long enough (about a second here) that the case cannot finish between the first progress shape
+# and the kill; at 1500 steps it sometimes did (CI, 2026-12-18: summary.json already there).
+sets="--set run.max_steps=20000"
 "$sim" --threads 1 sweep "$sweep" --out "$out" $sets --no-snapshots --progress-every 0.02 > "$out.log1" 2>&1 &
 pid=$!
 i=0
 until test -f "$out/case-0000/progress_shape.json"; do
   i=$((i + 1))
-  if [ $i -gt 600 ]; then echo "no progress shape after 60 s"; kill -9 $pid; cat "$out.log1"; exit 1; fi
+  if [ $i -gt 3000 ]; then echo "no progress shape after 60 s"; kill -9 $pid; cat "$out.log1"; exit 1; fi
   if ! kill -0 $pid 2>/dev/null; then echo "the sweep ended before it wrote a progress shape"; cat "$out.log1"; exit 1; fi
-  sleep 0.1
+  sleep 0.02
 done
 kill -9 $pid
 wait $pid 2>/dev/null || true
-test ! -f "$out/case-0000/summary.json"
-test -f "$out/case-0000/timeseries.h5"  # the series so far, saved with the progress shape
+check() { if ! "$@"; then echo "failed: $*"; cat "$out.log1"; exit 1; fi; }
+check test ! -f "$out/case-0000/summary.json"
+check test -f "$out/case-0000/timeseries.h5"  # the series so far, saved with the progress shape
 "$sim" --threads 1 sweep "$sweep" --out "$out" $sets --no-snapshots --progress-every 0.02 > "$out.log2" 2>&1 || {
   cat "$out.log2"; exit 1; }
 cat "$out.log2"
