@@ -4,6 +4,7 @@
 #include <parachute/lbm/FluidSolver.hpp>
 #include <parachute/membrane/MeshFactory.hpp>
 
+#include <algorithm>
 #include <numbers>
 #include <utility>
 
@@ -71,8 +72,11 @@ coupling::CoupledSolver makeDuctSolver(const CaseSetup& s, const membrane::Trian
   cc.wall_repulsion_force = c.lattice.wall_repulsion * s.shear_modulus_lu;  // mu_s dx, dx = 1
   // 1 / (6 pi eta dx) with eta = rho nu (rho = 1, dx = 1).
   cc.node_mobility = c.lattice.node_mobility / (6.0 * std::numbers::pi * s.units.kinematicViscosity_lu());
-  return coupling::CoupledSolver(lattice, membrane::MembraneModel(resting, membraneParameters(s)), std::move(initial),
-                                 cc);
+  membrane::MembraneModel model(resting, membraneParameters(s));
+  // The membrane forces on the same threads as the fluid (it parallelises from 2000 triangles
+  // on; 2562 nodes have 5120). One thread keeps the serial loop, bit for bit as before.
+  model.setThreads(std::max(1, threads));
+  return coupling::CoupledSolver(lattice, std::move(model), std::move(initial), cc);
 }
 
 }  // namespace parachute::simapp
