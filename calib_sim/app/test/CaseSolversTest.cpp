@@ -67,5 +67,13 @@ TEST(CaseSolvers, TheDuctSolverHasTheSetupsLatticeAndCell) {
   EXPECT_TRUE(solver.health().ok()) << solver.health().describe();
 }
 
+// --threads reaches the membrane's force loop too (it had stayed serial whatever --threads said).
+TEST(CaseSolvers, TheDuctSolversMembraneRunsOnTheGivenThreads) {
+  const CaseSetup s = shippedDuct();
+  const auto resting = restingDuctCell(s);
+  EXPECT_EQ(makeDuctSolver(s, resting, enteringDuctCell(s, resting), s.body_force_lu, 1).membrane().threads(), 1);
+  EXPECT_EQ(makeDuctSolver(s, resting, enteringDuctCell(s, resting), s.body_force_lu, 2).membrane().threads(), 2);
+}
+
 }  // namespace
 }  // namespace parachute::simapp
