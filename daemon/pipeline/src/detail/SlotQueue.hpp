@@ -83,9 +83,6 @@ class SlotQueue {
     return tryPop(value);
   }
 
-  /// Slots queued (approximate while both threads run).
-  int sizeApprox() const noexcept { return std::max(0, count_.load(std::memory_order_relaxed)); }
-
  private:
   moodycamel::ReaderWriterQueue<std::int32_t> queue_;
   int capacity_;
