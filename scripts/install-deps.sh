@@ -2,6 +2,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Installs every Debian 12 package that building, running and testing Parachute needs.
 # Idempotent: packages already present are left alone; nothing is downloaded outside apt.
+# --plots also installs matplotlib for calib_sim/app/scripts/plot_sweep.py (the sweep's figures; not needed to
+# build, run or test).
 set -euo pipefail
 
 packages=(
@@ -16,6 +18,12 @@ packages=(
   ffmpeg
   python3
 )
+for arg in "$@"; do
+  case "$arg" in
+    --plots) packages+=(python3-matplotlib python3-numpy) ;;
+    *) echo "install-deps: unknown option '$arg' (known: --plots)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do

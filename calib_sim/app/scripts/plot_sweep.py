@@ -1,76 +1,187 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Figures of a parachute-sim sweep (standard library + gnuplot, no matplotlib):
-steady Ta vs eps for each Ca, U_cell/U vs eps, and the Ca_cell(Ta, eps) scatter of the nodes.
+"""Figures of a parachute-sim sweep, like the paper's: steady Ta against eps for each Ca,
+U_cell/U against eps, the steady silhouettes, and the Ca_cell(Ta, eps) surface.
 
-Usage: plot_sweep.py SWEEP_DIR OUT_DIR [--label TEXT] [--all]
-Writes OUT_DIR/{ta_vs_eps,velocity_ratio_vs_eps,ca_cell_surface}.png and the .dat tables.
-Only steady cases are plotted unless --all, which adds the cases that stopped unsteady (their
-state when the run ended, open symbols in the scatter); the title says how many of the grid
-are plotted and how many of those are steady. Diverged cases are never plotted."""
+Reads DIR/sweep.json and every DIR/case-*/summary.json (finished cases; a case still running or
+not started is drawn as missing). The surface panel needs a grid from the surface file:
+
+    parachute-sim surface DIR --out surface.h5 [--allow-incomplete]
+    parachute-surface grid surface.h5 --out grid.csv
+    calib_sim/app/scripts/plot_sweep.py DIR --grid grid.csv --out-dir docs/images
+
+Needs Debian's python3-matplotlib (scripts/install-deps.sh --plots). Every figure says how many
+of the grid's cases were steady, so an incomplete sweep is never shown as a finished one.
+"""
+import argparse
+import csv
 import json
+import math
 import os
-import subprocess
 import sys
 
 
+def fail(message):
+    print(f"plot_sweep: error: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
+def load_sweep(directory):
+    path = os.path.join(directory, "sweep.json")
+    try:
+        with open(path) as f:
+            sweep = json.load(f)
+    except OSError as e:
+        fail(f"{path}: {e.strerror}")
+    except json.JSONDecodeError as e:
+        fail(f"{path}: not JSON ({e})")
+    nodes = []
+    for case in sweep["cases"]:
+        node = {"ca": case["capillary_number"], "size": case["size_confinement"], "folder": case["folder"],
+                "status": "missing"}
+        summary_path = os.path.join(directory, case["folder"], "summary.json")
+        if os.path.exists(summary_path):
+            try:
+                with open(summary_path) as f:
+                    s = json.load(f)
+            except json.JSONDecodeError as e:
+                fail(f"{summary_path}: not JSON ({e})")
+            node.update(status=s.get("status", "missing"), ta=s.get("taylor_deformation"),
+                        eps=s.get("confinement"), velocity_ratio=s.get("velocity_ratio"),
+                        ca_cell=s.get("cell_capillary_number"), silhouette=s.get("silhouette_xy_over_h"))
+        nodes.append(node)
+    return sweep, nodes
+
+
+def load_grid(path):
+    ta, eps, ca = [], [], []
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        fail(f"--grid {path}: {e.strerror}")
+    for row in rows:
+        try:
+            ta.append(float(row["taylor_deformation"]))
+            eps.append(float(row["confinement"]))
+            ca.append(float(row["cell_capillary_number"]) if row["cell_capillary_number"] else math.nan)
+        except (KeyError, ValueError):
+            fail(f"--grid {path}: not a grid written by parachute-surface grid (row {row})")
+    return ta, eps, ca
+
+
 def main():
-    if len(sys.argv) < 3:
-        sys.exit(__doc__)
-    sweep_dir, out_dir = sys.argv[1], sys.argv[2]
-    label = sys.argv[sys.argv.index("--label") + 1] if "--label" in sys.argv else ""
-    include_unsteady = "--all" in sys.argv
-    os.makedirs(out_dir, exist_ok=True)
-    sweep = json.load(open(os.path.join(sweep_dir, "sweep.json")))
-    rows = []
-    for c in sweep["cases"]:
-        f = os.path.join(sweep_dir, c["folder"], "summary.json")
-        if not os.path.exists(f):
-            continue
-        s = json.load(open(f))
-        if s.get("status") == "diverged" or not (s.get("steady") or include_unsteady):
-            continue
-        rows.append((c["capillary_number"], c["size_confinement"], s["confinement"], s["taylor_deformation"],
-                     s["velocity_ratio"], s["cell_capillary_number"], 1 if s.get("steady") else 0))
-    n_total = len(sweep["cases"])
-    n_steady = sum(r[6] for r in rows)
-    if include_unsteady:
-        title = "%d of %d grid cases, %d steady%s" % (len(rows), n_total, n_steady, (", " + label) if label else "")
-    else:
-        title = "%d of %d grid cases steady%s" % (len(rows), n_total, (", " + label) if label else "")
-    cas = sorted(set(r[0] for r in rows))
-    with open(os.path.join(out_dir, "nodes.dat"), "w") as out:
-        out.write("# Ca size_eps eps Ta U_cell/U Ca_cell steady\n")
-        for ca in cas:
-            for r in sorted((r for r in rows if r[0] == ca), key=lambda r: r[2]):
-                out.write("%.6g %.6g %.6g %.6g %.6g %.6g %d\n" % r)
-            out.write("\n\n")
-    def plots(column):
-        if not cas:
-            return "NaN notitle"
-        return ", ".join("'%s' index %d using 3:%d with linespoints title 'Ca %.3g'" %
-                         (os.path.join(out_dir, "nodes.dat"), i, column, ca) for i, ca in enumerate(cas))
-    script = """
-set terminal pngcairo size 900,650 noenhanced
-set grid
-set key outside right
-set output '{o}/ta_vs_eps.png'
-set title 'Ta vs eps ({t})'
-set xlabel 'eps (projected area)'; set ylabel 'Ta'
-plot {p4}
-set output '{o}/velocity_ratio_vs_eps.png'
-set title 'U_cell/U vs eps ({t})'
-set ylabel 'U_cell / U'
-plot {p5}
-set output '{o}/ca_cell_surface.png'
-set title 'Ca_cell(Ta, eps) at the simulated nodes ({t})'
-set xlabel 'eps'; set ylabel 'Ta'; set cblabel 'Ca_cell'
-set palette rgb 33,13,10
-plot '{o}/nodes.dat' using 3:($7 > 0 ? $4 : NaN):6 with points pt 7 ps 2 palette title 'steady', \\
-     '{o}/nodes.dat' using 3:($7 > 0 ? NaN : $4):6 with points pt 6 ps 2 lw 2 palette title 'unsteady (end of run)'
-""".format(o=out_dir, t=title, p4=plots(4), p5=plots(5))
-    subprocess.run(["gnuplot"], input=script, text=True, check=True)
-    print("%s: %s" % (out_dir, title))
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("sweep_dir", help="the sweep's --out folder")
+    parser.add_argument("--grid", help="CSV from parachute-surface grid (for the surface panel)")
+    parser.add_argument("--out-dir", default=".", help="where the PNG files go")
+    parser.add_argument("--prefix", default="sweep", help="file name prefix")
+    args = parser.parse_args()
+
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        import numpy as np
+    except ImportError:
+        fail("needs python3-matplotlib and python3-numpy (apt install python3-matplotlib)")
+
+    sweep, nodes = load_sweep(args.sweep_dir)
+    cas = sweep["capillary_axis"]
+    sizes = sweep["size_axis"]
+    steady = [n for n in nodes if n["status"] == "steady"]
+    unsteady = [n for n in nodes if n["status"] == "unsteady"]
+    state = (f"{len(steady)} of {len(nodes)} cases steady, {len(unsteady)} unsteady, "
+             f"{len(nodes) - len(steady) - len(unsteady)} not finished")
+    if len(steady) < len(nodes):
+        state = "INCOMPLETE SWEEP: " + state
+    os.makedirs(args.out_dir, exist_ok=True)
+    colours = plt.cm.viridis(np.linspace(0.0, 0.9, len(cas)))
+    written = []
+
+    # Ta and U_cell/U against eps, one line per Ca: steady nodes filled, unsteady open (their
+    # last values, not a steady state), missing ones left out.
+    for key, label, name in (("ta", "Taylor deformation Ta (x-y projection)", "ta-vs-eps"),
+                             ("velocity_ratio", "U_cell / U", "velocity-ratio-vs-eps")):
+        fig, ax = plt.subplots(figsize=(6.4, 4.6))
+        for colour, ca in zip(colours, cas):
+            column = sorted((n for n in nodes if n["ca"] == ca and n["status"] in ("steady", "unsteady")),
+                            key=lambda n: n["size"])
+            if not column:
+                continue
+            ax.plot([n["eps"] for n in column], [n[key] for n in column], "-", color=colour, lw=1,
+                    label=f"Ca {ca:.3g}")
+            for n in column:
+                filled = n["status"] == "steady"
+                ax.plot(n["eps"], n[key], "o", color=colour, mfc=colour if filled else "white", ms=6)
+        ax.set_xlabel("confinement eps = 2 sqrt(A / pi) / H (x-y projection)")
+        ax.set_ylabel(label)
+        ax.set_title(f"{sweep['name']}: {state}\n(filled: steady; open: unsteady, last values)", fontsize=8)
+        ax.legend(fontsize=7, ncol=2)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        path = os.path.join(args.out_dir, f"{args.prefix}-{name}.png")
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+
+    # Silhouettes: rows = sizes, columns = Ca; flow to the right, channel walls at y = +-1/2 H.
+    fig, axes = plt.subplots(len(sizes), len(cas), figsize=(1.3 * len(cas), 1.0 * len(sizes) + 0.6),
+                             sharex=True, sharey=True, squeeze=False)
+    for i, size in enumerate(sizes):
+        for j, ca in enumerate(cas):
+            ax = axes[i][j]
+            ax.axhline(0.5, color="0.6", lw=0.6)
+            ax.axhline(-0.5, color="0.6", lw=0.6)
+            node = next(n for n in nodes if n["ca"] == ca and n["size"] == size)
+            if node.get("silhouette"):
+                xy = np.array(node["silhouette"], dtype=float).reshape(-1, 2)  # flat x, y pairs / H
+                xy = np.vstack([xy, xy[:1]])
+                style = "-" if node["status"] == "steady" else "--"
+                ax.plot(xy[:, 0], xy[:, 1], style, color="k" if node["status"] == "steady" else "tab:red", lw=0.8)
+            else:
+                ax.text(0.5, 0.5, "-", transform=ax.transAxes, ha="center", va="center", color="0.5")
+            ax.set_aspect("equal")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if i == 0:
+                ax.set_title(f"Ca {ca:.3g}", fontsize=7)
+            if j == 0:
+                ax.set_ylabel(f"size {size:.3g}", fontsize=7)
+    fig.suptitle(f"steady x-y silhouettes (red dashed: unsteady, last shape)\n{state}", fontsize=8)
+    fig.tight_layout()
+    path = os.path.join(args.out_dir, f"{args.prefix}-silhouettes.png")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    written.append(path)
+
+    # The surface Ca_cell(Ta, eps) from the grid, with the steady nodes on it.
+    if args.grid:
+        ta, eps, ca = load_grid(args.grid)
+        ta_axis = sorted(set(ta))
+        eps_axis = sorted(set(eps))
+        if len(ta_axis) * len(eps_axis) != len(ta):
+            fail(f"--grid {args.grid}: not a full grid ({len(ta)} rows, {len(ta_axis)} x {len(eps_axis)} axes)")
+        values = np.array(ca).reshape(len(eps_axis), len(ta_axis))
+        fig, ax = plt.subplots(figsize=(6.4, 4.8))
+        if np.isfinite(values).any():
+            mesh = ax.pcolormesh(ta_axis, eps_axis, np.log10(values), shading="auto", cmap="magma")
+            bar = fig.colorbar(mesh, ax=ax)
+            bar.set_label("log10 Ca_cell")
+        for n in steady:
+            ax.plot(n["ta"], n["eps"], "o", mfc="white", mec="k", ms=5)
+            ax.annotate(f"{n['ca_cell']:.2f}", (n["ta"], n["eps"]), fontsize=6, xytext=(3, 3),
+                        textcoords="offset points")
+        ax.set_xlabel("Taylor deformation Ta")
+        ax.set_ylabel("confinement eps")
+        ax.set_title(f"Ca_cell(Ta, eps) (white: outside the domain; dots: steady nodes, Ca_cell)\n{state}", fontsize=8)
+        fig.tight_layout()
+        path = os.path.join(args.out_dir, f"{args.prefix}-surface.png")
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    for path in written:
+        print(path)
 
 
 if __name__ == "__main__":

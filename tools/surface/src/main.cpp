@@ -1,9 +1,15 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// parachute-surface: inspect a calibration surface file, query it, or write the analytic demo one.
+// parachute-surface: inspect a calibration surface file, query it, tabulate it on a grid, or
+// write the analytic demo one.
 #include <CLI/CLI.hpp>
 
+#include <cerrno>
+#include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <iostream>
+#include <stdexcept>
+#include <string>
 
 #include "parachute/surface/AnalyticSurface.hpp"
 #include "parachute/surface/CalibrationSurface.hpp"
@@ -21,6 +27,13 @@ int main(int argc, char** argv) {
   query->add_option("FILE", file, "surface file (HDF5)")->required();
   query->add_option("--ta", ta, "Taylor deformation")->required();
   query->add_option("--eps", eps, "confinement")->required();
+  int n_ta = 121, n_eps = 121;
+  std::string grid_out;
+  auto* grid = app.add_subcommand("grid", "tabulate Ca_cell and U_cell/U over the table's (Ta, eps) box as CSV (for plots)");
+  grid->add_option("FILE", file, "surface file (HDF5)")->required();
+  grid->add_option("--n-ta", n_ta, "points along Ta (>= 2)")->check(CLI::Range(2, 100000));
+  grid->add_option("--n-eps", n_eps, "points along eps (>= 2)")->check(CLI::Range(2, 100000));
+  grid->add_option("--out", grid_out, "CSV file (default: standard output)");
   auto* analytic = app.add_subcommand("analytic", "write the analytic demo/test surface");
   analytic->add_option("--out", file, "output file")->required();
   CLI11_PARSE(app, argc, argv);
@@ -49,6 +62,32 @@ int main(int argc, char** argv) {
                   s.taylorMax(), s.confinementMin(), s.confinementMax());
       std::printf("description       %s\n", p.description.c_str());
       for (const auto& w : s.warnings()) std::printf("warning           %s\n", w.c_str());
+      return 0;
+    }
+    if (*grid) {
+      // One row per point, Ta varying fastest; outside the domain the values are empty (the
+      // surface is never extrapolated).
+      std::FILE* out = grid_out.empty() ? stdout : std::fopen(grid_out.c_str(), "w");
+      if (out == nullptr) throw std::runtime_error("--out " + grid_out + ": cannot be written (" + std::strerror(errno) + ")");
+      std::fprintf(out, "taylor_deformation,confinement,cell_capillary_number,velocity_ratio\n");
+      std::size_t inside = 0;
+      for (int j = 0; j < n_eps; ++j) {
+        const double e = s.confinementMin() + (s.confinementMax() - s.confinementMin()) * j / (n_eps - 1);
+        for (int i = 0; i < n_ta; ++i) {
+          const double t = s.taylorMin() + (s.taylorMax() - s.taylorMin()) * i / (n_ta - 1);
+          const auto g = s.cellCapillaryNumber(t, e);
+          if (g.status == ps::LookupStatus::ok) {
+            ++inside;
+            std::fprintf(out, "%.6f,%.6f,%.6g,%.6f\n", t, e, g.cell_capillary_number, g.velocity_ratio);
+          } else {
+            std::fprintf(out, "%.6f,%.6f,,\n", t, e);
+          }
+        }
+      }
+      const bool write_failed = std::ferror(out) != 0;
+      if (out != stdout && std::fclose(out) != 0) throw std::runtime_error("--out " + grid_out + ": write failed");
+      if (write_failed) throw std::runtime_error("grid: write failed");
+      std::fprintf(stderr, "%d x %d points, %zu inside the domain\n", n_ta, n_eps, inside);
       return 0;
     }
     const auto q = s.cellCapillaryNumber(ta, eps);
