@@ -172,7 +172,7 @@ MedianBackground::MedianBackground(const BackgroundConfig& config, int width_px,
   row_begin_ = 0;
   row_end_ = height_;
   next_row_ = row_end_;
-  noise_scratch_.reserve(4096);
+  noise_scratch_.assign(4096, 0);  // the noise grid: at most 4096 samples
 }
 
 void MedianBackground::recomputeRows(int row_begin, int row_end) noexcept {
@@ -201,36 +201,49 @@ void MedianBackground::recomputeRows(int row_begin, int row_end) noexcept {
 
 void MedianBackground::estimateNoise(const ImageView16& frame) noexcept {
   // Sparse grid of about 4000 pixels; frame - background differences; MAD.
-  noise_scratch_.clear();
-  const long first = static_cast<long>(width_) * row_begin_;
-  const long total = static_cast<long>(width_) * row_end_;
+  const long width = width_;
+  const long first = width * row_begin_;
+  const long total = width * row_end_;
   const long step = std::max<long>(1, (total - first) / 4000);
   const long start = first + step / 2;
-  long y = start / width_, x = start % width_;  // pixel i = y * width + x, stepped without division
-  const long step_y = step / width_, step_x = step % width_;
-  for (long i = start; i < total && noise_scratch_.size() < noise_scratch_.capacity(); i += step) {
-    const int d = static_cast<int>(frame.row(static_cast<int>(y))[x]) -
-                  static_cast<int>(median_[static_cast<std::size_t>(y) * width_ + static_cast<std::size_t>(x)]);
-    noise_scratch_.push_back(static_cast<std::uint16_t>(std::min(std::abs(d), 65535)));
+  long y = start / width, x = start % width;  // pixel i = y * width + x, stepped without division
+  const long step_y = step / width, step_x = step % width;
+  std::uint16_t* samples = noise_scratch_.data();
+  const std::size_t capacity = noise_scratch_.size();
+  const std::uint16_t* median = median_.data();
+  std::size_t n = 0;
+  for (long i = start; i < total && n < capacity; i += step) {
+    const int d = static_cast<int>(frame.row(static_cast<int>(y))[x]) - static_cast<int>(median[y * width + x]);
+    samples[n++] = static_cast<std::uint16_t>(std::min(std::abs(d), 65535));
     y += step_y;
     x += step_x;
-    if (x >= width_) {
-      x -= width_;
+    if (x >= width) {
+      x -= width;
       ++y;
     }
   }
-  if (noise_scratch_.empty()) return;
+  if (n == 0) return;
   // The k-th smallest (k = n / 2, what nth_element would put there) by a two-pass radix
-  // histogram: high byte, then the low byte within the chosen high byte.
-  const std::size_t k = noise_scratch_.size() / 2;
+  // histogram: high byte, then the low byte within the chosen high byte. Nearly every
+  // difference has the high byte 0, so a single histogram would add to one counter 4000 times
+  // in a row, each increment waiting for the last (store-to-load forwarding, ~5 cycles); four
+  // histograms, taken in turn and summed, break that chain.
+  constexpr int kLanes = 4;
+  const std::size_t k = n / 2;
+  std::array<std::array<std::uint32_t, 256>, kLanes> lanes{};
+  for (std::size_t i = 0; i < n; ++i) ++lanes[i % kLanes][samples[i] >> 8];
   std::array<std::uint32_t, 256> count{};
-  for (const std::uint16_t v : noise_scratch_) ++count[v >> 8];
+  for (const auto& lane : lanes)
+    for (int b = 0; b < 256; ++b) count[b] += lane[b];
   std::size_t below = 0;
   unsigned hi = 0;
   while (below + count[hi] <= k) below += count[hi++];
+  for (auto& lane : lanes) lane.fill(0);
+  for (std::size_t i = 0; i < n; ++i)  // branch-free: the test would be mispredicted where hi is rare
+    lanes[i % kLanes][samples[i] & 0xFF] += static_cast<std::uint32_t>((samples[i] >> 8) == hi);
   count.fill(0);
-  for (const std::uint16_t v : noise_scratch_)
-    if ((v >> 8) == hi) ++count[v & 0xFF];
+  for (const auto& lane : lanes)
+    for (int b = 0; b < 256; ++b) count[b] += lane[b];
   unsigned lo = 0;
   while (below + count[lo] <= k) below += count[lo++];
   const unsigned mad = (hi << 8) | lo;

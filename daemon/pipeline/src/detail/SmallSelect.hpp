@@ -8,9 +8,9 @@
 // 65535 (padding; it never changes the result for k < n, since the k-th smallest of the n
 // samples is <= 65535 and no sample is above it). Pure functions, thread-safe, never allocate.
 //
-// AVX2: the answer is found bit by bit from the top (16 steps), each step counting the values
-// below a candidate over the whole block with four compares; the portable version is
-// std::nth_element on a copy. Both give the same value (the unit tests compare them).
+// AVX2: the answer is found from the top, two bits per step (8 steps of three candidates), each
+// candidate counting the values below it over the whole block with four compares; the portable
+// version is std::nth_element on a copy. Both give the same value (the unit tests compare them).
 
 #include <cstdint>
 
