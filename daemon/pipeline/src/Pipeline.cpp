@@ -89,7 +89,8 @@ struct Pipeline::Impl final : TrackSink {
     const int n = split ? std::min(kMaxHandoffs, cfg.ring.slot_count) : 1;
     work.resize(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) {
-      work[static_cast<std::size_t>(i)].handoff = segmenter.makeHandoff();
+      // One thread segments with the segmenter's own hand-off (Segmenter::segment).
+      if (split) work[static_cast<std::size_t>(i)].handoff = segmenter.makeHandoff();
       work_free.push(i);
     }
   }
@@ -362,15 +363,22 @@ struct Pipeline::Impl final : TrackSink {
     }
   }
 
-  Work::Kind prepareFrame(const ImageView16& frame, Work& job) {
+  // The background takes the frame; on the first frame with a ready background the geometry is
+  // detected (job.geometry_now). False while the background is not ready (nothing to segment).
+  bool updateBackground(const ImageView16& frame, Work& job) {
     background.update(frame);
-    if (!background.ready()) return Work::Kind::not_ready;
+    if (!background.ready()) return false;
     if (!geometry_ready) {
       detectGeometry();
       job.geometry_now = true;
     }
-    const double threshold = segmenter.thresholdFor(background.noiseSigma());
-    segmenter.prepare(frame, background.image(), threshold, job.handoff);
+    return true;
+  }
+
+  // Pixel thread: the background and the first half of the segmentation, into the hand-off.
+  Work::Kind prepareFrame(const ImageView16& frame, Work& job) {
+    if (!updateBackground(frame, job)) return Work::Kind::not_ready;
+    segmenter.prepare(frame, background.image(), segmenter.thresholdFor(background.noiseSigma()), job.handoff);
     return Work::Kind::segmented;
   }
 
@@ -435,7 +443,13 @@ struct Pipeline::Impl final : TrackSink {
       try {
         job.geometry_now = false;
         job.info = slot.info;
-        if (prepareFrame(frame, job) == Work::Kind::segmented) finishFrame(job);
+        // Both halves of the segmentation at once (Segmenter::segment): edge placement reads
+        // the frame and the background, still in the cache, instead of a copy of the differences.
+        if (updateBackground(frame, job)) {
+          if (job.geometry_now) acceptGeometry();
+          trackObjects(job.info, segmenter.segment(frame, background.image(),
+                                                   segmenter.thresholdFor(background.noiseSigma())));
+        }
       } catch (...) {  // set-up work (geometry, tracker allocation) on the first ready frame
         std::lock_guard lock(mutex);
         error = std::current_exception();
@@ -452,14 +466,18 @@ struct Pipeline::Impl final : TrackSink {
     publishStatusNow(last_status, last_processed);
   }
 
+  // Analysis thread (two threads): the second half of the segmentation, then tracking.
   void finishFrame(const Work& job) {
     if (job.geometry_now) acceptGeometry();
-    const auto objects = segmenter.finish(job.handoff);
+    trackObjects(job.info, segmenter.finish(job.handoff));
+  }
+
+  void trackObjects(const camera::FrameInfo& info, std::span<const DetectedObject> objects) {
     const auto& c = segmenter.counters();
     rejected_edge.store(c.rejected_edge, std::memory_order_relaxed);
     rejected_small.store(c.rejected_small, std::memory_order_relaxed);
     rejected_large.store(c.rejected_large, std::memory_order_relaxed);
-    tracker.update(job.info, objects, frame_width, *this);
+    tracker.update(info, objects, frame_width, *this);
   }
 };
 

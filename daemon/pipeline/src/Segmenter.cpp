@@ -116,6 +116,14 @@ inline std::uint64_t shiftDown(const std::uint64_t* in, int w, int words) noexce
   return (in[w] >> 1) | (w + 1 < words ? in[w + 1] << 63 : 0);
 }
 
+// A pixel's difference to the background in the polarity: for a detected pixel (above the
+// threshold) it is positive and fits 16 bits, the value prepare() stores.
+template <Polarity P>
+inline int differenceOf(std::uint16_t f, std::uint16_t b) noexcept {
+  if constexpr (P == Polarity::dark) return static_cast<int>(b) - static_cast<int>(f);
+  else if constexpr (P == Polarity::bright) return static_cast<int>(f) - static_cast<int>(b);
+  else return std::abs(static_cast<int>(f) - static_cast<int>(b));
+}
 inline void setBits(std::uint64_t* row, int c0, int c1) noexcept {
   for (int c = c0; c < c1;) {
     const int w = c >> 6;
@@ -374,24 +382,50 @@ void Segmenter::storeDifferencesFor(const ImageView16& frame, const ImageView16&
       std::uint16_t* dst = d + n;
       const int len = r.x_end - r.x_begin;
       // Every pixel of a run is above the threshold, so the difference is positive and fits.
-      for (int x = 0; x < len; ++x) {
-        const int f = fr[r.x_begin + x];
-        const int b = br[r.x_begin + x];
-        if constexpr (P == Polarity::dark) dst[x] = static_cast<std::uint16_t>(b - f);
-        else if constexpr (P == Polarity::bright) dst[x] = static_cast<std::uint16_t>(f - b);
-        else dst[x] = static_cast<std::uint16_t>(f > b ? f - b : b - f);
-      }
+      for (int x = 0; x < len; ++x)
+        dst[x] = static_cast<std::uint16_t>(differenceOf<P>(fr[r.x_begin + x], br[r.x_begin + x]));
       n += static_cast<std::uint32_t>(len);
     }
   }
 }
 
+// Where edge placement reads a component's differences, run after run: restart() goes back to
+// its first run, enter(run) moves to the next run, at(j) is the difference of the run's j-th
+// pixel.
+// - Stored by prepare() in the hand-off (finish(): the frame may be gone).
+struct Segmenter::StoredDifferences {
+  const std::uint16_t* first;
+  const std::uint16_t* next = nullptr;
+  const std::uint16_t* run = nullptr;
+  void restart() noexcept { next = first; }
+  void enter(const PixelRun& r) noexcept {
+    run = next;
+    next += r.x_end - r.x_begin;
+  }
+  int at(int j) const noexcept { return run[j]; }
+};
+// - Taken from the frame and the background themselves (segment(): both are at hand, and the
+//   band was just read, so these reads hit the cache; nothing is copied).
+template <Polarity P>
+struct Segmenter::FrameDifferences {
+  const ImageView16& frame;
+  const ImageView16& background;
+  const std::uint16_t* f = nullptr;
+  const std::uint16_t* b = nullptr;
+  void restart() noexcept {}
+  void enter(const PixelRun& r) noexcept {
+    f = frame.row(r.y) + r.x_begin;
+    b = background.row(r.y) + r.x_begin;
+  }
+  int at(int j) const noexcept { return differenceOf<P>(f[j], b[j]); }
+};
+
 // Moves the object's edge to where its difference to the background crosses edge_fraction of
 // the object's median difference: for a blurred edge that is where the true outline
 // lies, whatever the detection threshold. Keeps only pixels of the detected component.
+template <class Differences>
 const PixelRun* Segmenter::placeEdges(const SegmentHandoff::Component& c, const PixelRun* comp_runs,
-                                      std::size_t& comp_run_count, const std::uint16_t* diffs,
-                                      int threshold) noexcept {
+                                      std::size_t& comp_run_count, Differences diffs, int threshold) noexcept {
   // Every sample is a detected pixel, so its difference lies in (threshold, 65535]: it fits the
   // 16-bit block of the exact selection (detail/SmallSelect.hpp), which gives the value
   // std::nth_element would.
@@ -400,9 +434,19 @@ const PixelRun* Segmenter::placeEdges(const SegmentHandoff::Component& c, const 
   // of a body with 15 % texture and noise give the level to about 3 %).
   const auto area = static_cast<std::size_t>(c.raw_area_px);
   const std::size_t stride = std::max<std::size_t>(1, area / 49);
-  // Every stride-th pixel of the runs taken in order, i.e. every stride-th stored difference.
+  // Every stride-th pixel of the runs taken in order.
   std::size_t m = 0;
-  for (std::size_t i = 0; i < area && m < median_scratch_.size(); i += stride) median_scratch_[m++] = diffs[i];
+  std::size_t next = 0;   // index of the next sample among the component's pixels
+  std::size_t first = 0;  // index of the current run's first pixel
+  diffs.restart();
+  for (std::size_t k = 0; k < comp_run_count && m < median_scratch_.size(); ++k) {
+    const PixelRun& r = comp_runs[k];
+    const auto len = static_cast<std::size_t>(r.x_end - r.x_begin);
+    diffs.enter(r);
+    for (; next < first + len && m < median_scratch_.size(); next += stride)
+      median_scratch_[m++] = static_cast<std::uint16_t>(diffs.at(static_cast<int>(next - first)));
+    first += len;
+  }
   if (m == 0) return comp_runs;
   std::fill(median_scratch_.begin() + static_cast<long>(m), median_scratch_.end(), std::uint16_t{65535});
   const int median = select_kernel_(median_scratch_.data(), static_cast<int>(m), static_cast<int>(m / 2));
@@ -412,16 +456,16 @@ const PixelRun* Segmenter::placeEdges(const SegmentHandoff::Component& c, const 
   // inside a run that dip below the level stay (they would be filled as holes anyway), so runs
   // never split and the interior texture of a cell cannot fragment it.
   std::size_t out = 0;
-  const std::uint16_t* run_diffs = diffs;
+  diffs.restart();
   for (std::size_t k = 0; k < comp_run_count; ++k) {
     const PixelRun& r = comp_runs[k];
     const int len = r.x_end - r.x_begin;
+    diffs.enter(r);
     int lo = 0;
     int hi = len;
-    while (lo < hi && run_diffs[lo] <= level) ++lo;
-    while (hi > lo && run_diffs[hi - 1] <= level) --hi;
+    while (lo < hi && diffs.at(lo) <= level) ++lo;
+    while (hi > lo && diffs.at(hi - 1) <= level) --hi;
     if (hi > lo) refined_runs_[out++] = PixelRun{r.y, r.x_begin + lo, r.x_begin + hi};
-    run_diffs += len;
   }
   comp_run_count = out;
   return refined_runs_.data();
@@ -664,6 +708,11 @@ void Segmenter::cleanUpOneWord(int bw, int bh, bool need_fill) noexcept {
 }
 
 std::span<const DetectedObject> Segmenter::finish(const SegmentHandoff& in) noexcept {
+  return finishFrom(in, nullptr, nullptr);
+}
+
+std::span<const DetectedObject> Segmenter::finishFrom(const SegmentHandoff& in, const ImageView16* frame,
+                                                      const ImageView16* background) noexcept {
   object_count_ = 0;
   final_run_count_ = 0;
   ++counters_.frames;
@@ -681,8 +730,24 @@ std::span<const DetectedObject> Segmenter::finish(const SegmentHandoff& in) noex
     o.bbox_y1 = c.y1;
     std::size_t run_count = c.run_count;
     const PixelRun* runs = in.runs_.data() + c.run_begin;
-    if (config_.edge_fraction > 0.0)
-      runs = placeEdges(c, runs, run_count, in.diffs_.data() + c.diff_begin, in.threshold_);
+    if (config_.edge_fraction > 0.0) {
+      const int t = in.threshold_;
+      if (frame == nullptr) {
+        runs = placeEdges(c, runs, run_count, StoredDifferences{in.diffs_.data() + c.diff_begin}, t);
+      } else {
+        switch (config_.polarity) {
+          case Polarity::dark:
+            runs = placeEdges(c, runs, run_count, FrameDifferences<Polarity::dark>{*frame, *background}, t);
+            break;
+          case Polarity::bright:
+            runs = placeEdges(c, runs, run_count, FrameDifferences<Polarity::bright>{*frame, *background}, t);
+            break;
+          case Polarity::both:
+            runs = placeEdges(c, runs, run_count, FrameDifferences<Polarity::both>{*frame, *background}, t);
+            break;
+        }
+      }
+    }
     if (!cleanUp(c, runs, run_count, o)) {
       final_run_count_ = o.run_begin;  // noise: opened away completely
       continue;
@@ -707,26 +772,34 @@ std::span<const DetectedObject> Segmenter::finish(const SegmentHandoff& in) noex
   return {objects_.data(), object_count_};
 }
 
-void Segmenter::prepare(const ImageView16& frame, const ImageView16& background, double threshold_grey,
-                        SegmentHandoff& out) noexcept {
+bool Segmenter::prepareRuns(const ImageView16& frame, const ImageView16& background, double threshold_grey,
+                            SegmentHandoff& out) noexcept {
   out.component_count_ = 0;
   out.run_count_ = 0;
   out.valid_ = false;
   if (frame.empty() || frame.width > max_width_ || frame.height > max_height_ ||
       background.width != frame.width || background.height != frame.height) {
-    return;
+    return false;
   }
   out.valid_ = true;
   const int t = static_cast<int>(std::floor(threshold_grey));
   out.threshold_ = t;
   labelBand(frame, background, t, out);
-  if (config_.edge_fraction > 0.0) storeDifferences(frame, background, out);
+  return true;
+}
+
+void Segmenter::prepare(const ImageView16& frame, const ImageView16& background, double threshold_grey,
+                        SegmentHandoff& out) noexcept {
+  if (prepareRuns(frame, background, threshold_grey, out) && config_.edge_fraction > 0.0)
+    storeDifferences(frame, background, out);
 }
 
 std::span<const DetectedObject> Segmenter::segment(const ImageView16& frame, const ImageView16& background,
                                                    double threshold_grey) noexcept {
-  prepare(frame, background, threshold_grey, handoff_);
-  return finish(handoff_);
+  // Both halves here, with the frame at hand: edge placement reads the differences from the
+  // frame and the background (still in the cache from the threshold pass) instead of a copy.
+  prepareRuns(frame, background, threshold_grey, handoff_);
+  return finishFrom(handoff_, &frame, &background);
 }
 
 }  // namespace parachute::pipeline

@@ -149,10 +149,23 @@ class Segmenter {
   void storeDifferences(const ImageView16& frame, const ImageView16& background, SegmentHandoff& out) noexcept;
   template <Polarity P>
   void storeDifferencesFor(const ImageView16& frame, const ImageView16& background, SegmentHandoff& out) noexcept;
-  // finish(): edge placement of one component from its stored differences: returns the runs to
-  // use (`runs` itself when they stay, else refined_runs_) and their count in `count`.
+  // prepare() without storing the differences; false (and `out` invalid) when the frame does
+  // not fit.
+  bool prepareRuns(const ImageView16& frame, const ImageView16& background, double threshold_grey,
+                   SegmentHandoff& out) noexcept;
+  // finish() with the differences read from `frame` and `background` when given (segment()),
+  // else from the hand-off.
+  std::span<const DetectedObject> finishFrom(const SegmentHandoff& in, const ImageView16* frame,
+                                             const ImageView16* background) noexcept;
+  // Where edge placement reads the differences (Segmenter.cpp): stored, or from the frame.
+  struct StoredDifferences;
+  template <Polarity P>
+  struct FrameDifferences;
+  // Edge placement of one component: returns the runs to use (`runs` itself when they stay,
+  // else refined_runs_) and their count in `count`.
+  template <class Differences>
   const PixelRun* placeEdges(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t& count,
-                             const std::uint16_t* diffs, int threshold) noexcept;
+                             Differences diffs, int threshold) noexcept;
   bool cleanUp(const SegmentHandoff::Component& c, const PixelRun* runs, std::size_t run_count,
                DetectedObject& out) noexcept;
   void cleanUpOneWord(int bw, int bh, bool need_fill) noexcept;
