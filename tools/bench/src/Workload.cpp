@@ -79,7 +79,7 @@ std::string Workload::describe() const {
   return s.str();
 }
 
-RenderedWorkload renderWorkload(const Workload& w, const surface::CalibrationSurface& surface) {
+WorkloadScene workloadScene(const Workload& w) {
   w.validate();
   synthetic::SceneConfig sc;
   sc.roi_width_px = w.width_px;
@@ -100,6 +100,13 @@ RenderedWorkload renderWorkload(const Workload& w, const surface::CalibrationSur
   const auto first = static_cast<std::int64_t>(std::ceil(fill_s * w.scene_fps));
   sc.duration_s = static_cast<double>(first + w.block_frames) / w.scene_fps + 0.01;
   synthetic::validate(sc);
+  return {sc, first};
+}
+
+RenderedWorkload renderWorkload(const Workload& w, const surface::CalibrationSurface& surface) {
+  const WorkloadScene setup = workloadScene(w);
+  const synthetic::SceneConfig& sc = setup.config;
+  const std::int64_t first = setup.first_frame;
   const auto scene = synthetic::Scene::generate(sc, surface);
 
   const auto t0 = std::chrono::steady_clock::now();

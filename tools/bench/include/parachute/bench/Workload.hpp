@@ -17,6 +17,7 @@
 
 #include "parachute/bench/MemoryCamera.hpp"
 #include "parachute/surface/CalibrationSurface.hpp"
+#include "parachute/synthetic/SceneConfig.hpp"
 
 namespace parachute::bench {
 
@@ -53,6 +54,14 @@ struct RenderedWorkload {
   std::int64_t first_scene_frame = 0;
   double render_s = 0;
 };
+
+/// The synthetic scene of a workload and the scene frame its block starts at (once the view has
+/// filled). Throws std::invalid_argument (validate()) or synthetic::SceneError.
+struct WorkloadScene {
+  synthetic::SceneConfig config;
+  std::int64_t first_frame = 0;
+};
+WorkloadScene workloadScene(const Workload& workload);
 
 /// Generates the scene and renders the block. Throws std::invalid_argument (validate()) or
 /// synthetic::SceneError.
