@@ -99,6 +99,13 @@ def main():
     colours = plt.cm.viridis(np.linspace(0.0, 0.9, len(cas)))
     written = []
 
+    def save(fig, name):
+        fig.tight_layout()
+        path = os.path.join(args.out_dir, f"{args.prefix}-{name}.png")
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+
     # Ta and U_cell/U against eps, one line per Ca: steady nodes filled, unsteady open (their
     # last values, not a steady state), missing ones left out.
     for key, label, name in (("ta", "Taylor deformation Ta (x-y projection)", "ta-vs-eps"),
@@ -119,11 +126,7 @@ def main():
         ax.set_title(f"{sweep['name']}: {state}\n(filled: steady; open: unsteady, last values)", fontsize=8)
         ax.legend(fontsize=7, ncol=2)
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        path = os.path.join(args.out_dir, f"{args.prefix}-{name}.png")
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        save(fig, name)
 
     # Silhouettes: rows = sizes, columns = Ca; flow to the right, channel walls at y = +-1/2 H.
     fig, axes = plt.subplots(len(sizes), len(cas), figsize=(1.3 * len(cas), 1.0 * len(sizes) + 0.6),
@@ -149,11 +152,7 @@ def main():
             if j == 0:
                 ax.set_ylabel(f"size {size:.3g}", fontsize=7)
     fig.suptitle(f"steady x-y silhouettes (red dashed: unsteady, last shape)\n{state}", fontsize=8)
-    fig.tight_layout()
-    path = os.path.join(args.out_dir, f"{args.prefix}-silhouettes.png")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    written.append(path)
+    save(fig, "silhouettes")
 
     # The surface Ca_cell(Ta, eps) from the grid, with the steady nodes on it.
     if args.grid:
@@ -175,11 +174,7 @@ def main():
         ax.set_xlabel("Taylor deformation Ta")
         ax.set_ylabel("confinement eps")
         ax.set_title(f"Ca_cell(Ta, eps) (white: outside the domain; dots: steady nodes, Ca_cell)\n{state}", fontsize=8)
-        fig.tight_layout()
-        path = os.path.join(args.out_dir, f"{args.prefix}-surface.png")
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        save(fig, "surface")
     for path in written:
         print(path)
 
