@@ -9,8 +9,8 @@ target_sources(parachute_bench PRIVATE
 target_include_directories(parachute_bench PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_include_directories(parachute_bench SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(parachute_bench
-  PUBLIC parachute::camera_api parachute::results parachute::surface ${OpenCV_LIBS}
-  PRIVATE parachute::camera_synthetic parachute::pipeline parachute::sinks Threads::Threads parachute::warnings)
+  PUBLIC parachute::camera_api parachute::results parachute::surface parachute::camera_synthetic ${OpenCV_LIBS}
+  PRIVATE parachute::pipeline parachute::sinks Threads::Threads parachute::warnings)
 
 add_executable(parachute-bench-pipeline src/BenchPipeline.cpp)
 target_link_libraries(parachute-bench-pipeline PRIVATE parachute::bench CLI11::CLI11
