@@ -30,7 +30,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr std::chrono::microseconds kWait{100000};  // wake-up period of the threads when idle
-constexpr int kMaxHandoffs = 8;  // segmentation hand-offs between the pixel and analysis threads
+// Segmentation hand-offs between the pixel and analysis threads. More than 8 let the pixel thread
+// run on while the analysis thread works through a batch: 32 gave 6-20 % more frames/s than 8 at
+// full speed (64 no more than 32), for ~2.4 MB of preallocated hand-off each (performance.md).
+constexpr int kMaxHandoffs = 32;
 constexpr std::int32_t kEndOfWork = -1;
 
 std::int64_t steadyNowNs() noexcept {
