@@ -165,7 +165,7 @@ INSTANTIATE_TEST_SUITE_P(
                       OutOfRange{"run.duration_s=-1.0", "run.duration_s"},
                       OutOfRange{"run.status_interval_s=0.0", "run.status_interval_s"},
                       OutOfRange{"run.analysis_threads=3", "run.analysis_threads"},
-                      OutOfRange{"run.analysis_threads=0", "run.analysis_threads"}));
+                      OutOfRange{"run.analysis_threads=-1", "run.analysis_threads"}));
 
 TEST(DaemonConfig, OverridesApplyInOrderAndRecordTheirOrigin) {
   const fs::path p = writeTemp("base.toml", "[geometry]\npixel_size_um = 0.5\n[lcm]\nurl = \"memq://\"\n");

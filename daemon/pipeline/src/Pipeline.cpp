@@ -34,6 +34,7 @@ constexpr std::chrono::microseconds kWait{100000};  // wake-up period of the thr
 // run on while the analysis thread works through a batch: 32 gave 6-20 % more frames/s than 8 at
 // full speed (64 no more than 32), for ~2.4 MB of preallocated hand-off each (performance.md).
 constexpr int kMaxHandoffs = 32;
+constexpr std::size_t kHandoffBudgetBytes = std::size_t{128} << 20;  // all hand-offs together
 constexpr std::int32_t kEndOfWork = -1;
 
 std::int64_t steadyNowNs() noexcept {
@@ -89,13 +90,21 @@ struct Pipeline::Impl final : TrackSink {
         work_free(static_cast<std::size_t>(kMaxHandoffs) + 2),
         work_full(static_cast<std::size_t>(kMaxHandoffs) + 2) {
     const bool split = cfg.analysis_threads > 1;
-    const int n = split ? std::min(kMaxHandoffs, cfg.ring.slot_count) : 1;
-    work.resize(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) {
-      // One thread segments with the segmenter's own hand-off (Segmenter::segment).
-      if (split) work[static_cast<std::size_t>(i)].handoff = segmenter.makeHandoff();
-      work_free.push(i);
+    int n = 1;  // one thread segments with the segmenter's own hand-off (Segmenter::segment)
+    if (split) {
+      // Up to kMaxHandoffs, no more than the ring's slots, and within kHandoffBudgetBytes (a
+      // hand-off is sized for the worst frame: ~2.4 MB at 2048 x 48, far more for large ROIs).
+      SegmentHandoff first = segmenter.makeHandoff();
+      const std::size_t by_memory = std::max<std::size_t>(2, kHandoffBudgetBytes / std::max<std::size_t>(1, first.bytes()));
+      n = static_cast<int>(std::min<std::size_t>({static_cast<std::size_t>(kMaxHandoffs),
+                                                  static_cast<std::size_t>(cfg.ring.slot_count), by_memory}));
+      work.resize(static_cast<std::size_t>(n));
+      work[0].handoff = std::move(first);
+      for (int i = 1; i < n; ++i) work[static_cast<std::size_t>(i)].handoff = segmenter.makeHandoff();
+    } else {
+      work.resize(1);
     }
+    for (int i = 0; i < n; ++i) work_free.push(i);
   }
 
   // --- configuration and borrowed parts
@@ -488,6 +497,7 @@ Pipeline::Pipeline(const PipelineConfig& config, camera::Camera& camera, const s
                    results::ResultPublisher& publisher)
     : config_(config) {
   config_.validate();
+  if (config_.analysis_threads == 0) config_.analysis_threads = camera.info().live ? 1 : 2;  // automatic
   const auto [w, h] = cameraFrameSize(camera);
   config_.validateForFrame(w, h);
   bool ring_capped = false;

@@ -106,7 +106,7 @@ void PipelineConfig::validate() const {
   requireRange("ring.max_frame_height_px", ring.max_frame_height_px, 0, 1 << 16);
   requirePositive("status_interval_s", status_interval_s);
   requireRange("realtime_priority", realtime_priority, 0, 98);
-  requireRange("analysis_threads", analysis_threads, 1, 2);
+  requireRange("analysis_threads", analysis_threads, 0, 2);
 }
 
 int autoSlotCount(bool live, double frame_rate_hz, std::size_t slot_bytes, bool* capped) noexcept {

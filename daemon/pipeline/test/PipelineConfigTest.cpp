@@ -28,10 +28,12 @@ TEST(PipelineConfig, RejectsANonPositivePixelSizeNamingTheKey) {
   EXPECT_NE(messageOf(c).find("geometry.pixel_size_um = -0.3"), std::string::npos) << messageOf(c);
 }
 
-TEST(PipelineConfig, AcceptsOneOrTwoAnalysisThreadsOnly) {
+TEST(PipelineConfig, AcceptsAutomaticOneOrTwoAnalysisThreadsOnly) {
   PipelineConfig c;
-  c.analysis_threads = 0;
-  EXPECT_NE(messageOf(c).find("analysis_threads = 0"), std::string::npos) << messageOf(c);
+  EXPECT_EQ(c.analysis_threads, 0);  // automatic by default
+  EXPECT_EQ(messageOf(c), "");
+  c.analysis_threads = -1;
+  EXPECT_NE(messageOf(c).find("analysis_threads = -1"), std::string::npos) << messageOf(c);
   c.analysis_threads = 3;
   EXPECT_NE(messageOf(c).find("analysis_threads = 3"), std::string::npos) << messageOf(c);
   c.analysis_threads = 2;

@@ -403,7 +403,8 @@ int main(int argc, char** argv) {
   app.add_flag("--copy-frames", a.run.copy_frames,
                "the camera copies each frame into a ring slot (default: lends it, zero-copy)");
   app.add_option("--analysis-threads", a.run.analysis_threads,
-                 "1: one analysis thread; 2: a pixel thread and an analysis thread")->capture_default_str();
+                 "0: automatic, as the daemon (2 at full speed, 1 paced live); 1: one analysis thread; "
+                 "2: a pixel thread and an analysis thread")->capture_default_str();
   app.add_flag("--also-copy", a.also_copy,
                "standard run: the pipeline once more with the other camera mode (copying / lending)");
   std::string ring_slot;

@@ -115,8 +115,9 @@ void PipelineRunOptions::validate(int w, int h) const {
   if (frames < 1) throw std::invalid_argument("--frames = " + std::to_string(frames) + ": must be >= 1");
   if (realtime_priority < 0 || realtime_priority > 98)
     throw std::invalid_argument("--realtime-priority = " + std::to_string(realtime_priority) + ": must be in [0, 98]");
-  if (analysis_threads < 1 || analysis_threads > 2)
-    throw std::invalid_argument("--analysis-threads = " + std::to_string(analysis_threads) + ": must be 1 or 2");
+  if (analysis_threads < 0 || analysis_threads > 2)
+    throw std::invalid_argument("--analysis-threads = " + std::to_string(analysis_threads) +
+                                ": must be 0 (automatic, as the daemon), 1 or 2");
   if (ring_slots != 0 && (ring_slots < 2 || ring_slots > 65536))
     throw std::invalid_argument("--ring-slots = " + std::to_string(ring_slots) + ": must be 0 (automatic) or in [2, 65536]");
   if (driver_buffer_frames < 0)

@@ -6,15 +6,17 @@
 //   analysis thread "pc-analysis":    background -> segmentation -> tracking -> per-cell
 //                                     aggregation -> ResultPublisher (publishCell /
 //                                     publishTrajectory / publishStatus)
-// With PipelineConfig::analysis_threads = 2 the analysis is split over two threads:
+// With PipelineConfig::analysis_threads = 2 (automatic, 0, picks it for a replay source) the
+// analysis is split over two threads:
 //   pixel thread "pc-pixels":         background update, threshold pass, labelling, the
 //                                     detected pixels' differences (Segmenter::prepare);
 //                                     gives the slot back -> hand-off queue
 //   analysis thread "pc-analysis":    edge placement, clean-up, moments (Segmenter::finish;
 //                                     no pixels read) -> tracking -> aggregation -> publisher
 // Frames pass each stage in order; the results are those of running the stages one after the
-// other on one thread, bit for bit. The hand-off queue holds up to 8 prepared frames (fewer
-// with a smaller ring); when it is full the pixel thread waits and the ring fills behind it.
+// other on one thread, bit for bit. The hand-off queue holds up to 32 prepared frames (no more
+// than the ring's slots, and within 128 MB); when it is full the pixel thread waits and the ring
+// fills behind it.
 //
 // Drop policy (written down, counted): a live camera (CameraInfo::live) never waits; when no
 // slot is free the frame is grabbed into a scratch slot and counted as dropped. A replay source

@@ -142,13 +142,14 @@ struct PipelineConfig {
   /// above; in [0, 98], 0 = normal scheduling. Refused without CAP_SYS_NICE / RLIMIT_RTPRIO:
   /// the threads then run normally and Pipeline::warnings() says so.
   int realtime_priority = 10;
-  /// Threads that analyse the frames, in [1, 2]. 1 (default): one analysis thread does
-  /// background, segmentation, tracking and measurement. 2: a pixel thread does the background
-  /// update, the threshold pass and the labelling, the analysis thread the rest (edge
-  /// placement, clean-up, tracking, ...); the same results bit for bit. 2 pays only where the
-  /// process gets two free cores: on the shared development VM it was slower and raised the
-  /// 20 kHz latency (docs/performance.md, 2026-12-17).
-  int analysis_threads = 1;
+  /// Threads that analyse the frames, in [0, 2]. 1: one analysis thread does background,
+  /// segmentation, tracking and measurement. 2: a pixel thread does the background update, the
+  /// threshold pass and the labelling, the analysis thread the rest (edge placement, clean-up,
+  /// tracking, ...); the same results bit for bit. 0 (default): automatic, resolved by the
+  /// Pipeline from the camera: 2 for a replay source (full-speed replay gains 15-18 % at
+  /// 2048 x 48 on the 2-core VM), 1 for a live camera (one wake-up per frame instead of two,
+  /// lower latency; docs/performance.md, 2026-12-18).
+  int analysis_threads = 0;
 
   /// Checks every value that does not need the frame. Throws std::invalid_argument
   /// "<table>.<key> = <value>: <what is wrong>".

@@ -77,6 +77,11 @@ class SegmentHandoff {
  public:
   SegmentHandoff() = default;
   std::size_t componentCount() const noexcept { return component_count_; }
+  /// Memory it holds (its arrays, sized for the segmenter's largest frame), bytes.
+  std::size_t bytes() const noexcept {
+    return components_.capacity() * sizeof(Component) + runs_.capacity() * sizeof(PixelRun) +
+           diffs_.capacity() * sizeof(std::uint16_t);
+  }
 
  private:
   friend class Segmenter;

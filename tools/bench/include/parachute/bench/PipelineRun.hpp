@@ -32,7 +32,7 @@ struct PipelineRunOptions {
   /// false (default): the camera lends each block frame to the ring (zero-copy, as a driver
   /// whose DMA buffers hold the frames); true: it copies each frame into a ring slot.
   bool copy_frames = false;
-  int analysis_threads = 1;          ///< PipelineConfig::analysis_threads (1 or 2)
+  int analysis_threads = 0;          ///< PipelineConfig::analysis_threads (0 automatic, 1 or 2)
   /// Paced (live) runs: SCHED_FIFO priority of the pipeline threads (PipelineConfig's
   /// realtime_priority, whose default this is); 0 = normal scheduling.
   int realtime_priority = 10;
