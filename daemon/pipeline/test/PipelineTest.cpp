@@ -203,6 +203,18 @@ TEST(Pipeline, AnAutomaticRingIsSizedForTheSource) {
   EXPECT_EQ(p_replay.status().queue_capacity, static_cast<std::int32_t>(kAutoRingMinSlots));
 }
 
+TEST(Pipeline, AutomaticAnalysisThreadsAreTwoForReplayAndOneForALiveCamera) {
+  PipelineConfig c = testConfig();
+  c.analysis_threads = 0;
+  Collector pub;
+  DrawnCamera live(/*live*/ true, 10, 1, 40, 5.0);
+  EXPECT_EQ(Pipeline(c, live, analytic(), pub).config().analysis_threads, 1);
+  DrawnCamera replay(/*live*/ false, 10, 1, 40, 5.0);
+  EXPECT_EQ(Pipeline(c, replay, analytic(), pub).config().analysis_threads, 2);
+  c.analysis_threads = 1;  // an explicit choice stays
+  EXPECT_EQ(Pipeline(c, replay, analytic(), pub).config().analysis_threads, 1);
+}
+
 TEST(Pipeline, ARingLargerThanTheMachinesMemoryIsRefusedNamingTheKey) {
   PipelineConfig c = testConfig();
   c.ring.slot_count = 65536;
