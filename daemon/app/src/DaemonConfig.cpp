@@ -290,7 +290,7 @@ std::vector<Entry> buildEntries() {
   v.push_back(dbl("run.duration_s", "s", "stop after this long; 0 = at the camera's end of stream or a signal (>= 0)", REF(run.duration_s)));
   v.push_back(dbl("run.status_interval_s", "s", "status messages this often (> 0)", REF(pipeline.status_interval_s)));
   v.push_back(integer("run.realtime_priority", "", "live camera: SCHED_FIFO priority of the analysis thread (acquisition one above), in [0, 98], 0 = normal scheduling; refused without CAP_SYS_NICE (a warning)", REF(pipeline.realtime_priority)));
-  v.push_back(integer("run.analysis_threads", "", "threads analysing frames, 0 (automatic: 2 when replaying a recording, 1 with a live camera), 1 or 2: 2 gives the pixel pass (background, threshold, labelling) a thread of its own, same results; faster for replay at full speed (2-core VM, 2026-12-18: 2048x48 +15-18 % frames/s, 512x32 -7 %, ~57 MB more memory), 1 costs less CPU per live frame", REF(pipeline.analysis_threads)));
+  v.push_back(integer("run.analysis_threads", "", "threads analysing frames, 0 (automatic: 2 when replaying a recording on two or more CPUs, 1 with a live camera), 1 or 2: 2 gives the pixel pass (background, threshold, labelling) a thread of its own, same results; faster for replay at full speed (2-core VM, 2026-12-18: 2048x48 +15-18 % frames/s, 512x32 -7 %, ~57 MB more memory), 1 costs less CPU per live frame", REF(pipeline.analysis_threads)));
 
   const DaemonConfig defaults;
   for (auto& e : v) {

@@ -4,6 +4,7 @@
 #include "detail/SlotQueue.hpp"
 
 #include <pthread.h>
+#include <sched.h>
 #include <unistd.h>
 #include <readerwriterqueue/readerwriterqueue.h>
 
@@ -58,6 +59,14 @@ int raiseToRealtime(int priority) noexcept {
 void setState(std::array<char, 16>& dst, const char* s) noexcept {
   dst.fill('\0');
   std::strncpy(dst.data(), s, dst.size() - 1);
+}
+
+// CPUs this process may run on (its affinity mask; taskset, cgroups), at least 1.
+int usableCpuCount() noexcept {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return 1;
+  return std::max(1, CPU_COUNT(&set));
 }
 
 // Frame size the camera will deliver: its ROI, else the sensor.
@@ -497,7 +506,9 @@ Pipeline::Pipeline(const PipelineConfig& config, camera::Camera& camera, const s
                    results::ResultPublisher& publisher)
     : config_(config) {
   config_.validate();
-  if (config_.analysis_threads == 0) config_.analysis_threads = camera.info().live ? 1 : 2;  // automatic
+  if (config_.analysis_threads == 0) {  // automatic: two threads pay only for a replay with two cores
+    config_.analysis_threads = camera.info().live || usableCpuCount() < 2 ? 1 : 2;
+  }
   const auto [w, h] = cameraFrameSize(camera);
   config_.validateForFrame(w, h);
   bool ring_capped = false;

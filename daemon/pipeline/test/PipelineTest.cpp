@@ -3,6 +3,7 @@
 #include "parachute/pipeline/Pipeline.hpp"
 
 #include <gtest/gtest.h>
+#include <sched.h>
 
 #include <atomic>
 #include <chrono>
@@ -210,7 +211,10 @@ TEST(Pipeline, AutomaticAnalysisThreadsAreTwoForReplayAndOneForALiveCamera) {
   DrawnCamera live(/*live*/ true, 10, 1, 40, 5.0);
   EXPECT_EQ(Pipeline(c, live, analytic(), pub).config().analysis_threads, 1);
   DrawnCamera replay(/*live*/ false, 10, 1, 40, 5.0);
-  EXPECT_EQ(Pipeline(c, replay, analytic(), pub).config().analysis_threads, 2);
+  cpu_set_t cpus;  // two threads only where the process may run on two CPUs
+  CPU_ZERO(&cpus);
+  ASSERT_EQ(sched_getaffinity(0, sizeof cpus, &cpus), 0);
+  EXPECT_EQ(Pipeline(c, replay, analytic(), pub).config().analysis_threads, CPU_COUNT(&cpus) >= 2 ? 2 : 1);
   c.analysis_threads = 1;  // an explicit choice stays
   EXPECT_EQ(Pipeline(c, replay, analytic(), pub).config().analysis_threads, 1);
 }

@@ -146,9 +146,10 @@ struct PipelineConfig {
   /// segmentation, tracking and measurement. 2: a pixel thread does the background update, the
   /// threshold pass and the labelling, the analysis thread the rest (edge placement, clean-up,
   /// tracking, ...); the same results bit for bit. 0 (default): automatic, resolved by the
-  /// Pipeline from the camera: 2 for a replay source (full-speed replay gains 15-18 % at
-  /// 2048 x 48 on the 2-core VM), 1 for a live camera (one wake-up per frame instead of two,
-  /// lower latency; docs/performance.md, 2026-12-18).
+  /// Pipeline from the camera: 2 for a replay source when the process may use at least two CPUs
+  /// (full-speed replay gains 15-18 % at 2048 x 48 on the 2-core VM), otherwise 1, and 1 for a
+  /// live camera (one wake-up per frame instead of two, lower latency; docs/performance.md,
+  /// 2026-12-18).
   int analysis_threads = 0;
 
   /// Checks every value that does not need the frame. Throws std::invalid_argument
