@@ -91,8 +91,10 @@ def main():
     sizes = sweep["size_axis"]
     steady = [n for n in nodes if n["status"] == "steady"]
     unsteady = [n for n in nodes if n["status"] == "unsteady"]
+    diverged = [n for n in nodes if n["status"] == "diverged"]
     state = (f"{len(steady)} of {len(nodes)} cases steady, {len(unsteady)} unsteady, "
-             f"{len(nodes) - len(steady) - len(unsteady)} not finished")
+             + (f"{len(diverged)} diverged, " if diverged else "")
+             + f"{len(nodes) - len(steady) - len(unsteady) - len(diverged)} not finished")
     if len(steady) < len(nodes):
         state = "INCOMPLETE SWEEP: " + state
     os.makedirs(args.out_dir, exist_ok=True)
@@ -137,7 +139,7 @@ def main():
             ax.axhline(0.5, color="0.6", lw=0.6)
             ax.axhline(-0.5, color="0.6", lw=0.6)
             node = next(n for n in nodes if n["ca"] == ca and n["size"] == size)
-            if node.get("silhouette"):
+            if node.get("silhouette") and node["status"] in ("steady", "unsteady"):  # not a diverged one
                 xy = np.array(node["silhouette"], dtype=float).reshape(-1, 2)  # flat x, y pairs / H
                 xy = np.vstack([xy, xy[:1]])
                 style = "-" if node["status"] == "steady" else "--"

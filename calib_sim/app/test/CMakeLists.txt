@@ -28,7 +28,14 @@ if(PARACHUTE_WITH_MPI AND PARACHUTE_MPIRUN)
   add_test(NAME parachute_sim.MpiRanksShareTheSweep
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/mpi_sweep_test.sh ${PARACHUTE_MPIRUN} $<TARGET_FILE:parachute_sim>
                    ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny_sweep.toml ${CMAKE_CURRENT_BINARY_DIR}/mpi_sweep)
-  set_tests_properties(parachute_sim.MpiRanksShareTheSweep PROPERTIES LABELS mpi TIMEOUT 120)
+  set_tests_properties(parachute_sim.MpiRanksShareTheSweep PROPERTIES LABELS mpi TIMEOUT 120
+                       FIXTURES_SETUP tiny_mpi_sweep)
+  # The sweep's figures from that sweep (skipped without matplotlib).
+  add_test(NAME parachute_sim.PlotSweepDrawsTheFiguresOfASweep
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/plot_sweep_test.sh ${CMAKE_CURRENT_SOURCE_DIR}/../scripts/plot_sweep.py
+                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_sweep ${CMAKE_CURRENT_BINARY_DIR}/plot_sweep)
+  set_tests_properties(parachute_sim.PlotSweepDrawsTheFiguresOfASweep PROPERTIES
+                       FIXTURES_REQUIRED tiny_mpi_sweep SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()
 
 # Validation (label validation): re-simulation of two shipped surface nodes (minutes) and the
