@@ -87,7 +87,7 @@ typedef std::uint16_t Lanes16 __attribute__((vector_size(32)));  // 16 pixels
 #define PARACHUTE_LANES_MAX(a, b) ((a) < (b) ? (b) : (a))
 #define PARACHUTE_MIN_MAX(a, b)                   \
   do {                                            \
-    const Lanes16 lo_ = PARACHUTE_LANES_MIN(a, b); \
+    const auto lo_ = PARACHUTE_LANES_MIN(a, b);    \
     (b) = PARACHUTE_LANES_MAX(a, b);              \
     (a) = lo_;                                    \
   } while (0)
@@ -144,6 +144,42 @@ void medianRow15(const std::uint16_t* first, std::size_t plane, std::uint16_t* m
     median[x] = m[0];
   }
 }
+#if defined(__x86_64__) && defined(__GNUC__)
+// The same network on 32 pixels at a time, for CPUs with AVX-512BW (picked at run time, no
+// -march): one 64-byte load per sample per 32 pixels, half the instructions of the AVX2 body.
+// The last < 32 pixels of a row go to medianRow15 (only pointers cross that call).
+typedef std::uint16_t Lanes32 __attribute__((vector_size(64)));
+__attribute__((target("avx512bw"))) void medianRow15Avx512(const std::uint16_t* first, std::size_t plane,
+                                                            std::uint16_t* median, int width) noexcept {
+  int x = 0;
+  for (; x + 32 <= width; x += 32) {
+    const std::uint16_t* p = first + x;
+    Lanes32 v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12, v13, v14, m;
+#define PARACHUTE_LOAD(k) __builtin_memcpy(&v##k, p + (k) * plane, sizeof(Lanes32))
+    PARACHUTE_LOAD(0); PARACHUTE_LOAD(1); PARACHUTE_LOAD(2); PARACHUTE_LOAD(3); PARACHUTE_LOAD(4);
+    PARACHUTE_LOAD(5); PARACHUTE_LOAD(6); PARACHUTE_LOAD(7); PARACHUTE_LOAD(8); PARACHUTE_LOAD(9);
+    PARACHUTE_LOAD(10); PARACHUTE_LOAD(11); PARACHUTE_LOAD(12); PARACHUTE_LOAD(13); PARACHUTE_LOAD(14);
+#undef PARACHUTE_LOAD
+    PARACHUTE_MEDIAN15(m);
+    __builtin_memcpy(median + x, &m, sizeof m);
+  }
+  if (x < width) medianRow15(first + x, plane, median + x, width - x);
+}
+
+// medianRow15 or, where the CPU has AVX-512BW, medianRow15Avx512 (decided once).
+void medianRow15Best(const std::uint16_t* first, std::size_t plane, std::uint16_t* median, int width) noexcept {
+  static const bool avx512 = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512bw") != 0;
+  }();
+  if (avx512) medianRow15Avx512(first, plane, median, width);
+  else medianRow15(first, plane, median, width);
+}
+#else
+void medianRow15Best(const std::uint16_t* first, std::size_t plane, std::uint16_t* median, int width) noexcept {
+  medianRow15(first, plane, median, width);
+}
+#endif
 #undef PARACHUTE_MEDIAN15
 #undef PARACHUTE_MIN_MAX
 #undef PARACHUTE_LANES_MAX
@@ -182,7 +218,7 @@ void MedianBackground::recomputeRows(int row_begin, int row_end) noexcept {
   if (n == kFixedSamples) {
     for (int y = row_begin; y < row_end; ++y) {
       const std::size_t row = static_cast<std::size_t>(y) * width_;
-      medianRow15(history_.data() + row, plane, median_.data() + row, width_);
+      medianRow15Best(history_.data() + row, plane, median_.data() + row, width_);
     }
     return;
   }

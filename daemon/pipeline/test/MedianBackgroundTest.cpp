@@ -86,5 +86,42 @@ TEST(MedianBackground, StackMedianIsThePerPixelMedian) {
   EXPECT_EQ(med[6 + 1], 3);  // {5, 1, 0, 7, 3}
 }
 
+// With one sample per frame every update recomputes the whole image from the last m frames, so
+// it must equal the exact per-pixel median of those frames: the fixed 15-sample kernel this CPU
+// picks (AVX-512BW, AVX2 or the default clone; the vector body and the tail of a row whose width
+// is not a multiple of the vector) and the generic network (m = 13, 3).
+TEST(MedianBackground, TheImageIsTheExactMedianOfTheLastSamples) {
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> grey(0, 65535), near(32760, 32775), coin(0, 2);
+  for (const int m : {15, 13, 3}) {
+    BackgroundConfig c;
+    c.history_frames = m;
+    c.sample_interval_frames = 1;
+    c.min_samples = 1;
+    constexpr int kWidth = 100, kHeight = 5;  // 100 = 3 x 32 + 4 = 6 x 16 + 4
+    MedianBackground bg(c, kWidth, kHeight);
+    std::vector<cv::Mat> frames;
+    int compared = 0;
+    for (int k = 0; k < m + 6; ++k) {
+      cv::Mat f(kHeight, kWidth, CV_16U);
+      for (int y = 0; y < kHeight; ++y)
+        for (int x = 0; x < kWidth; ++x)  // full range, ties, and values around the sign bit
+          f.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(coin(rng) == 0 ? grey(rng) : coin(rng) == 0 ? 777 : near(rng));
+      frames.push_back(f);
+      ASSERT_TRUE(bg.update(view(f)));
+      if (static_cast<int>(frames.size()) < m) continue;
+      std::vector<ImageView16> last;
+      for (std::size_t i = frames.size() - static_cast<std::size_t>(m); i < frames.size(); ++i) last.push_back(view(frames[i]));
+      const auto want = stackMedian(last);
+      const ImageView16 got = bg.image();
+      for (int y = 0; y < kHeight; ++y)
+        for (int x = 0; x < kWidth; ++x)
+          ASSERT_EQ(got.row(y)[x], want[static_cast<std::size_t>(y) * kWidth + x]) << "m " << m << " frame " << k << " at " << x << ", " << y;
+      ++compared;
+    }
+    EXPECT_EQ(compared, 7) << "m " << m;
+  }
+}
+
 }  // namespace
 }  // namespace parachute::pipeline
