@@ -116,20 +116,26 @@ typedef std::uint16_t Lanes16 __attribute__((vector_size(32)));  // 16 pixels
     (out) = PARACHUTE_LANES_MIN(v7, v8);                                                             \
   } while (0)
 
+// One vector of medians: out[0, lanes) = the median of p[s * plane + i] over the 15 samples s,
+// for the vector type V (lanes = sizeof(V) / 2), one load per sample.
+#define PARACHUTE_LOAD(k) __builtin_memcpy(&v##k, p_ + (k) * (plane), sizeof v##k)
+#define PARACHUTE_MEDIAN15_BLOCK(V, p, plane, out)                                                  \
+  do {                                                                                             \
+    const std::uint16_t* p_ = (p);                                                                 \
+    V v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12, v13, v14, m_;                         \
+    PARACHUTE_LOAD(0); PARACHUTE_LOAD(1); PARACHUTE_LOAD(2); PARACHUTE_LOAD(3); PARACHUTE_LOAD(4);   \
+    PARACHUTE_LOAD(5); PARACHUTE_LOAD(6); PARACHUTE_LOAD(7); PARACHUTE_LOAD(8); PARACHUTE_LOAD(9);   \
+    PARACHUTE_LOAD(10); PARACHUTE_LOAD(11); PARACHUTE_LOAD(12); PARACHUTE_LOAD(13); PARACHUTE_LOAD(14); \
+    PARACHUTE_MEDIAN15(m_);                                                                        \
+    __builtin_memcpy((out), &m_, sizeof m_);                                                       \
+  } while (0)
+
 // median[x] for x in [0, width): the median of first[s * plane + x] over the 15 samples s.
 PARACHUTE_VECTOR_CLONES
 void medianRow15(const std::uint16_t* first, std::size_t plane, std::uint16_t* median, int width) noexcept {
   int x = 0;
   for (; x + 16 <= width; x += 16) {
-    const std::uint16_t* p = first + x;
-    Lanes16 v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12, v13, v14, m;
-#define PARACHUTE_LOAD(k) __builtin_memcpy(&v##k, p + (k) * plane, sizeof(Lanes16))
-    PARACHUTE_LOAD(0); PARACHUTE_LOAD(1); PARACHUTE_LOAD(2); PARACHUTE_LOAD(3); PARACHUTE_LOAD(4);
-    PARACHUTE_LOAD(5); PARACHUTE_LOAD(6); PARACHUTE_LOAD(7); PARACHUTE_LOAD(8); PARACHUTE_LOAD(9);
-    PARACHUTE_LOAD(10); PARACHUTE_LOAD(11); PARACHUTE_LOAD(12); PARACHUTE_LOAD(13); PARACHUTE_LOAD(14);
-#undef PARACHUTE_LOAD
-    PARACHUTE_MEDIAN15(m);
-    __builtin_memcpy(median + x, &m, sizeof m);
+    PARACHUTE_MEDIAN15_BLOCK(Lanes16, first + x, plane, median + x);
   }
   for (; x < width; ++x) {  // the last < 16 pixels: one at a time, the same comparators
     const std::uint16_t* p = first + x;
@@ -153,15 +159,7 @@ __attribute__((target("avx512bw"))) void medianRow15Avx512(const std::uint16_t* 
                                                             std::uint16_t* median, int width) noexcept {
   int x = 0;
   for (; x + 32 <= width; x += 32) {
-    const std::uint16_t* p = first + x;
-    Lanes32 v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12, v13, v14, m;
-#define PARACHUTE_LOAD(k) __builtin_memcpy(&v##k, p + (k) * plane, sizeof(Lanes32))
-    PARACHUTE_LOAD(0); PARACHUTE_LOAD(1); PARACHUTE_LOAD(2); PARACHUTE_LOAD(3); PARACHUTE_LOAD(4);
-    PARACHUTE_LOAD(5); PARACHUTE_LOAD(6); PARACHUTE_LOAD(7); PARACHUTE_LOAD(8); PARACHUTE_LOAD(9);
-    PARACHUTE_LOAD(10); PARACHUTE_LOAD(11); PARACHUTE_LOAD(12); PARACHUTE_LOAD(13); PARACHUTE_LOAD(14);
-#undef PARACHUTE_LOAD
-    PARACHUTE_MEDIAN15(m);
-    __builtin_memcpy(median + x, &m, sizeof m);
+    PARACHUTE_MEDIAN15_BLOCK(Lanes32, first + x, plane, median + x);
   }
   if (x < width) medianRow15(first + x, plane, median + x, width - x);
 }
@@ -180,6 +178,8 @@ void medianRow15Best(const std::uint16_t* first, std::size_t plane, std::uint16_
   medianRow15(first, plane, median, width);
 }
 #endif
+#undef PARACHUTE_MEDIAN15_BLOCK
+#undef PARACHUTE_LOAD
 #undef PARACHUTE_MEDIAN15
 #undef PARACHUTE_MIN_MAX
 #undef PARACHUTE_LANES_MAX
