@@ -1,16 +1,20 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// The pipeline, with one analysis thread or split over a pixel and an analysis thread, gives
-// the results of running its stages one after the other on one thread: the same trajectory
-// points, bit for bit, and the same cells. The frames are the benchmark's (noise, drift: the
-// background median changes as it is resampled), the ring is short and the camera lends its
-// frames, so with two threads the pixel thread runs ahead of the analysis thread with the
-// background already moved on (the pixel thread places the edges and gives the frame back
-// before the analysis thread sees the hand-off; reading pixels after that would fail this test).
+// The pipeline, with one analysis thread or two (split by stages: a pixel and an analysis
+// thread; or by blocks of frames: two frame workers, each with its own copy of the background),
+// gives the results of running its stages one after the other on one thread: the same
+// trajectory points, bit for bit, and the same cells. The frames are the benchmark's (noise,
+// drift: the background median changes as it is resampled, here every 4 frames, so inside every
+// block), the ring is short and the camera lends its frames, so with the stage split the pixel
+// thread runs ahead of the analysis thread with the background already moved on (the pixel
+// thread places the edges and gives the frame back before the analysis thread sees the hand-off;
+// reading pixels after that would fail this test), and with the frame split a worker's copy of
+// the background that missed or repeated one update, or blocks tracked out of order, would.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <mutex>
 #include <set>
+#include <string>
 #include <tuple>
 #include <vector>
 
@@ -62,7 +66,23 @@ class ReferenceSink final : public pipeline::TrackSink {
   int min_frames_;
 };
 
-class StageHandoff : public ::testing::TestWithParam<int> {};
+// How the frames are analysed: threads, how two share the work, ring slots (the frame split's
+// blocks are a quarter of them, at most 16 frames).
+struct Layout {
+  int threads;
+  pipeline::AnalysisSplit split;
+  int ring_slots;
+};
+void PrintTo(const Layout& l, std::ostream* os) {
+  *os << l.threads << " thread(s), split " << pipeline::toString(l.split) << ", " << l.ring_slots << " slots";
+}
+std::string layoutName(const ::testing::TestParamInfo<Layout>& info) {
+  const auto& p = info.param;
+  return (p.threads == 1 ? std::string("OneThread") : std::string("TwoThreadsBy_") + pipeline::toString(p.split)) +
+         "_" + std::to_string(p.ring_slots) + "Slots";
+}
+
+class StageHandoff : public ::testing::TestWithParam<Layout> {};
 
 TEST_P(StageHandoff, GivesTheSingleThreadedTrajectoryPointsBitForBit) {
   const auto surf = surface::makeAnalyticSurface();
@@ -73,8 +93,9 @@ TEST_P(StageHandoff, GivesTheSingleThreadedTrajectoryPointsBitForBit) {
   pipeline::PipelineConfig cfg;
   cfg.geometry.entrance_x_px = rendered.entrance_x_px;
   cfg.background.sample_interval_frames = 4;  // the median changes every few frames
-  cfg.ring.slot_count = 8;
-  cfg.analysis_threads = GetParam();
+  cfg.ring.slot_count = GetParam().ring_slots;
+  cfg.analysis_threads = GetParam().threads;
+  cfg.analysis_split = GetParam().split;
 
   bench::MemoryCamera cam(rendered.block, kFrames, 0.0);
   PointCollector pub;
@@ -121,6 +142,11 @@ TEST_P(StageHandoff, GivesTheSingleThreadedTrajectoryPointsBitForBit) {
   EXPECT_TRUE(pub.points == ref.points);
 }
 
-INSTANTIATE_TEST_SUITE_P(AnalysisThreads, StageHandoff, ::testing::Values(1, 2));
+INSTANTIATE_TEST_SUITE_P(AnalysisThreads, StageHandoff,
+                         ::testing::Values(Layout{1, pipeline::AnalysisSplit::frames, 8},
+                                           Layout{2, pipeline::AnalysisSplit::stages, 8},
+                                           Layout{2, pipeline::AnalysisSplit::frames, 8},
+                                           Layout{2, pipeline::AnalysisSplit::frames, 64}),
+                         layoutName);
 
 }  // namespace

@@ -290,7 +290,22 @@ std::vector<Entry> buildEntries() {
   v.push_back(dbl("run.duration_s", "s", "stop after this long; 0 = at the camera's end of stream or a signal (>= 0)", REF(run.duration_s)));
   v.push_back(dbl("run.status_interval_s", "s", "status messages this often (> 0)", REF(pipeline.status_interval_s)));
   v.push_back(integer("run.realtime_priority", "", "live camera: SCHED_FIFO priority of the analysis thread (acquisition one above), in [0, 98], 0 = normal scheduling; refused without CAP_SYS_NICE (a warning)", REF(pipeline.realtime_priority)));
-  v.push_back(integer("run.analysis_threads", "", "threads analysing frames, 0 (automatic: 2 when replaying a recording on two or more CPUs, 1 with a live camera), 1 or 2: 2 gives the pixel pass (background, threshold, labelling) a thread of its own, same results; faster for replay at full speed (2-core VM, 2026-12-18: 2048x48 +15-18 % frames/s, 512x32 -7 %, ~57 MB more memory), 1 costs less CPU per live frame", REF(pipeline.analysis_threads)));
+  v.push_back(integer("run.analysis_threads", "", "threads analysing frames, 0 (automatic: 2 when replaying a recording on two or more CPUs, 1 with a live camera), 1 or 2 (shared as run.analysis_split says; the same results bit for bit); 1 costs less CPU and latency per live frame", REF(pipeline.analysis_threads)));
+  {
+    Entry e = entryOf({"run.analysis_split", "string", "", "", "with two analysis threads: frames (each thread segments every other block of up to 16 frames and keeps its own copy of the background; the fastest for replay, adds up to two blocks of latency) or stages (a pixel thread and an analysis thread, one hand-off per frame)"}, true);
+    e.set = [](DaemonConfig& c, const toml::node& n, const std::string& w) {
+      const std::string text = readString(n, "run.analysis_split", w);
+      try {
+        c.pipeline.analysis_split = pipeline::parseAnalysisSplit(text.c_str());
+      } catch (const std::invalid_argument&) {
+        throw ConfigError(w + ": run.analysis_split = \"" + text + "\": must be frames or stages");
+      }
+    };
+    e.get = [](const DaemonConfig& c) -> std::optional<std::string> {
+      return quote(pipeline::toString(c.pipeline.analysis_split));
+    };
+    v.push_back(std::move(e));
+  }
 
   const DaemonConfig defaults;
   for (auto& e : v) {

@@ -199,6 +199,9 @@ TEST(DaemonConfig, AMalformedOverrideIsAnError) {
   expectContains(errorOf([&] { applyOverride(c, "geometry.nope=1"); }), "unknown key 'geometry.nope'");
   expectContains(errorOf([&] { applyOverride(c, "geometry.pixel_size_um=abc"); }), "must be a number");
   expectContains(errorOf([&] { applyOverride(c, "segmentation.polarity=grey"); }), "must be dark, bright or both");
+  applyOverride(c, "run.analysis_split=stages");
+  EXPECT_EQ(c.pipeline.analysis_split, pipeline::AnalysisSplit::stages);
+  expectContains(errorOf([&] { applyOverride(c, "run.analysis_split=rows"); }), "run.analysis_split = \"rows\": must be frames or stages");
 }
 
 TEST(DaemonConfig, CameraSettingsKeepTheCamerasOwnWhereUnset) {

@@ -9,8 +9,10 @@
 #include <readerwriterqueue/readerwriterqueue.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <cstring>
 #include <exception>
@@ -90,9 +92,9 @@ struct Pipeline::Impl final : TrackSink {
         frame_height(height),
         ring(cfg.ring.slot_count, std::max(width, cfg.ring.max_frame_width_px),
              std::max(height, cfg.ring.max_frame_height_px), !cam.info().lends_every_frame),
-        background(cfg.background, width, height),
-        segmenter(cfg.segmentation, cfg.geometry.pixel_size_um, cfg.geometry.channel_size_um,
-                  std::max(width, cfg.ring.max_frame_width_px), std::max(height, cfg.ring.max_frame_height_px)),
+        primary(cfg, width, height),
+        background(primary.background),
+        segmenter(primary.segmenter),
         aggregator(cfg.measurement, surf,
                    shapeCorrectionFor(cfg.measurement.shape_correction, cfg.geometry.pixel_size_um, &shape_warning)),
         tracker(cfg.tracking, cfg.measurement, ChannelGeometry{}, cfg.segmentation.max_objects),
@@ -100,7 +102,19 @@ struct Pipeline::Impl final : TrackSink {
         work_full(static_cast<std::size_t>(kMaxHandoffs) + 2) {
     const bool split = cfg.analysis_threads > 1;
     int n = 1;  // one thread segments with the segmenter's own hand-off (Segmenter::segment)
-    if (split) {
+    if (split && cfg.analysis_split == AnalysisSplit::frames) {
+      secondary.emplace(cfg, width, height);
+      block_frames = cfg.analysisBlockFrames();
+      blocks = std::make_unique<Block[]>(kBlocks);
+      const std::size_t objects = static_cast<std::size_t>(block_frames) * static_cast<std::size_t>(cfg.segmentation.max_objects);
+      for (int i = 0; i < kBlocks; ++i) {
+        blocks[i].frames.resize(static_cast<std::size_t>(block_frames));
+        blocks[i].objects.resize(objects);
+      }
+      slot_readers = std::make_unique<std::atomic<std::uint8_t>[]>(static_cast<std::size_t>(ring.slotCount()));
+      for (auto& q : frame_queues) q = std::make_unique<FrameQueue>(static_cast<std::size_t>(ring.slotCount()) + 2);
+      n = 0;  // no per-frame hand-offs
+    } else if (split) {
       // Up to kMaxHandoffs, no more than the ring's slots, and within kHandoffBudgetBytes (a
       // hand-off is sized for the worst frame: ~2.4 MB at 2048 x 48, far more for large ROIs).
       SegmentHandoff first = segmenter.makeHandoff();
@@ -128,20 +142,33 @@ struct Pipeline::Impl final : TrackSink {
   // setBand), geometry detection and the ring's consumer side; the analysis thread the
   // segmenter's second half (finish, counters), the tracker, the aggregator and the latency
   // histogram. With analysis_threads = 1 there is no pixel thread: the analysis thread owns all
-  // of them.
+  // of them. With the frame split each frame worker owns one Analyser, and the tracker, the
+  // aggregator and the latency histogram belong to whichever worker holds `tracking_busy`.
   FrameRing ring;
   // Replay under back-pressure: the acquisition thread, finding the ring full, sleeps until a
   // quarter of it is free and then fills that in one go (one wake-up per batch, not per frame).
   // The analysis threads give every slot back without waiting for new frames, so any batch up
   // to the ring's size is reached.
   const int back_pressure_batch = std::max(1, ring.slotCount() / 4);
-  MedianBackground background;
-  Segmenter segmenter;
+  // The background and segmenter of one thread that segments frames, and the geometry it
+  // detected on its first frame with a ready background.
+  struct Analyser {
+    Analyser(const PipelineConfig& cfg, int width, int height)
+        : background(cfg.background, width, height),
+          segmenter(cfg.segmentation, cfg.geometry.pixel_size_um, cfg.geometry.channel_size_um,
+                    std::max(width, cfg.ring.max_frame_width_px), std::max(height, cfg.ring.max_frame_height_px)) {}
+    MedianBackground background;
+    Segmenter segmenter;
+    bool geometry_ready = false;
+    ChannelGeometry detected;  // written before the hand-off (or block) that says so
+    std::vector<std::string> detected_warnings;
+  };
+  Analyser primary;                 // the pixel thread's, the analysis thread's, frame worker 0's
+  std::optional<Analyser> secondary;  // frame worker 1's (frame split only)
+  MedianBackground& background;     // primary's
+  Segmenter& segmenter;             // primary's
   CellAggregator aggregator;
   Tracker tracker;             // preallocated; gets the geometry when the background is ready
-  bool geometry_ready = false; // pixel thread
-  ChannelGeometry detected;    // written by the pixel thread before the hand-off that says so
-  std::vector<std::string> detected_warnings;
   LatencyHistogram latency;
 
   // --- one frame between the pixel thread and the analysis thread: what the camera said about
@@ -159,6 +186,44 @@ struct Pipeline::Impl final : TrackSink {
   // per half of the hand-offs while frames stream in, and at once when the pixel thread has no
   // further frame waiting (so a live frame's result is never held back for a batch).
   detail::SlotQueue work_full;
+
+  // --- the frame split: two frame workers, each reading every frame in order (its own queue
+  // from the acquisition thread) and segmenting the frames of every other block into a Block;
+  // the segmented frames are tracked in order by whichever worker finds the tracker free.
+  static constexpr int kBlocks = 4;  // block buffers: a worker may run up to ~3 blocks ahead
+  struct BlockFrame {
+    camera::FrameInfo info;
+    Work::Kind kind = Work::Kind::not_ready;
+    bool geometry_now = false;
+    std::uint32_t object_count = 0;  // its objects: Block::objects[frame index * max_objects, ...)
+    std::int64_t rejected_edge = 0, rejected_small = 0, rejected_large = 0;  // the owner's totals
+  };
+  struct Block {
+    std::vector<BlockFrame> frames;       // block_frames
+    std::vector<DetectedObject> objects;  // block_frames * max_objects
+    // Frames the owner has finished (owner -> tracker, seq_cst; see drainTracking). It publishes
+    // them at the block's end, or earlier when no further frame is waiting (a live camera, the
+    // end of a recording): results are then not held back for a full block.
+    std::atomic<int> filled{0};
+    int tracked = 0;                      // frames tracked (the token holder's)
+  };
+  using FrameQueue = moodycamel::BlockingReaderWriterQueue<std::int32_t>;
+  int block_frames = 0;  // 0: no frame split
+  std::unique_ptr<Block[]> blocks;
+  std::array<std::unique_ptr<FrameQueue>, 2> frame_queues;  // acquisition -> worker 0 / 1
+  std::unique_ptr<std::atomic<std::uint8_t>[]> slot_readers;  // workers yet to finish with a slot
+  std::mutex release_mutex;  // the ring's free queue and Camera::returnFrame: one thread at a time
+  // The tracker's token: the worker that sets it tracks every completed block in order, then
+  // clears it. The fields after it are the holder's.
+  std::atomic<bool> tracking_busy{false};
+  std::int64_t next_block = 0;
+  bool tracking_failed = false;
+  std::array<SegmentationCounters, 2> worker_counters{};
+  Clock::time_point last_status_time = Clock::now();
+  std::int64_t last_status_processed = 0;
+  std::atomic<std::int64_t> blocks_tracked{0};
+  std::mutex block_mutex;  // with block_freed: a worker waiting for a block buffer
+  std::condition_variable block_freed;
 
   // --- shared state
   std::atomic<bool> stop{false};
@@ -179,6 +244,12 @@ struct Pipeline::Impl final : TrackSink {
   std::function<void(const ChannelGeometry&)> geometry_callback;
   std::exception_ptr error;
 
+  // Frames waiting for analysis (approximate while the threads run).
+  int queueFill() const noexcept {
+    if (block_frames == 0) return ring.fullCount();
+    return static_cast<int>(std::max(frame_queues[0]->size_approx(), frame_queues[1]->size_approx()));
+  }
+
   results::DaemonStatus snapshot() const noexcept {
     results::DaemonStatus s;
     s.wall_utime_us = wallNowUs();
@@ -190,7 +261,7 @@ struct Pipeline::Impl final : TrackSink {
     s.frames_corrupt = frames_corrupt_acq.load(std::memory_order_acquire) + corrupt_ana;
     s.frames_in_flight = std::max<std::int64_t>(0, s.frames_in - s.frames_processed - s.frames_dropped - s.frames_corrupt);
     s.frames_in = s.frames_processed + s.frames_dropped + s.frames_corrupt + s.frames_in_flight;
-    s.queue_fill = ring.fullCount();
+    s.queue_fill = queueFill();
     s.queue_capacity = ring.slotCount();
     s.objects_rejected_edge = rejected_edge.load(std::memory_order_relaxed);
     s.objects_rejected_small = rejected_small.load(std::memory_order_relaxed);
@@ -252,7 +323,7 @@ struct Pipeline::Impl final : TrackSink {
           if (slot.isLent()) camera.returnFrame(slot);  // dropped: nobody reads it
         }
         frames_in.fetch_add(1, std::memory_order_release);
-        if (index >= 0) ring.pushFull(index);
+        if (index >= 0) deliver(index);
         continue;
       }
       if (slot.isLent()) camera.returnFrame(slot);  // a camera lends only with ok; never keep one
@@ -267,7 +338,18 @@ struct Pipeline::Impl final : TrackSink {
       // timeout: try again
     }
     if (camera_state.load() == 1) camera_state.store(2);
-    ring.pushFull(FrameRing::kEndOfStream);
+    deliver(FrameRing::kEndOfStream);
+  }
+
+  // A full slot (or the end of the stream) to the analysis: the ring's full queue, or with the
+  // frame split both workers' queues (capacity for every slot and the end: never fails).
+  void deliver(std::int32_t index) noexcept {
+    if (block_frames == 0) {
+      ring.pushFull(index);
+      return;
+    }
+    if (index >= 0) slot_readers[static_cast<std::size_t>(index)].store(2, std::memory_order_relaxed);
+    for (auto& q : frame_queues) q->try_enqueue(index);  // release: the slot's frame and count
   }
 
 
@@ -299,31 +381,31 @@ struct Pipeline::Impl final : TrackSink {
   // Pixel thread, on the first frame with a ready background: the band the segmenter and the
   // background keep to from now on. The analysis thread takes the geometry over with the
   // hand-off of this frame (acceptGeometry).
-  void detectGeometry() {
+  void detectGeometry(Analyser& a) {
     std::vector<std::string> found;
-    ChannelGeometry g = detectChannelGeometry(background.image(), config.geometry, config.measurement.steady_x_um, found);
+    ChannelGeometry g = detectChannelGeometry(a.background.image(), config.geometry, config.measurement.steady_x_um, found);
     const int margin = config.segmentation.band_margin_px;
     if (margin >= 0) {
       const auto [y0, y1] = segmentationBand(g, margin);
-      segmenter.setBand(y0, y1);
-      background.setRowRange(y0, y1);  // rows outside the band are never looked at again
+      a.segmenter.setBand(y0, y1);
+      a.background.setRowRange(y0, y1);  // rows outside the band are never looked at again
     }
-    detected = g;
-    detected_warnings = std::move(found);
-    geometry_ready = true;
+    a.detected = g;
+    a.detected_warnings = std::move(found);
+    a.geometry_ready = true;
   }
 
-  // Analysis thread, before the first segmented frame is tracked.
-  void acceptGeometry() {
-    tracker.setGeometry(detected);
+  // Analysis thread (or the tracking frame worker), before the first segmented frame is tracked.
+  void acceptGeometry(const Analyser& a) {
+    tracker.setGeometry(a.detected);
     std::function<void(const ChannelGeometry&)> cb;
     {
       std::lock_guard lock(mutex);
-      geometry_snapshot = detected;
-      warnings.insert(warnings.end(), detected_warnings.begin(), detected_warnings.end());
+      geometry_snapshot = a.detected;
+      warnings.insert(warnings.end(), a.detected_warnings.begin(), a.detected_warnings.end());
       cb = geometry_callback;
     }
-    if (cb) cb(detected);
+    if (cb) cb(a.detected);
   }
 
   void publishStatusNow(Clock::time_point& last, std::int64_t& last_processed) noexcept {
@@ -386,19 +468,19 @@ struct Pipeline::Impl final : TrackSink {
 
   // The background takes the frame; on the first frame with a ready background the geometry is
   // detected (job.geometry_now). False while the background is not ready (nothing to segment).
-  bool updateBackground(const ImageView16& frame, Work& job) {
-    background.update(frame);
-    if (!background.ready()) return false;
-    if (!geometry_ready) {
-      detectGeometry();
-      job.geometry_now = true;
+  bool updateBackground(Analyser& a, const ImageView16& frame, bool& geometry_now) {
+    a.background.update(frame);
+    if (!a.background.ready()) return false;
+    if (!a.geometry_ready) {
+      detectGeometry(a);
+      geometry_now = true;
     }
     return true;
   }
 
   // Pixel thread: the background and the first half of the segmentation, into the hand-off.
   Work::Kind prepareFrame(const ImageView16& frame, Work& job) {
-    if (!updateBackground(frame, job)) return Work::Kind::not_ready;
+    if (!updateBackground(primary, frame, job.geometry_now)) return Work::Kind::not_ready;
     segmenter.prepare(frame, background.image(), segmenter.thresholdFor(background.noiseSigma()), job.handoff);
     return Work::Kind::segmented;
   }
@@ -466,8 +548,8 @@ struct Pipeline::Impl final : TrackSink {
         job.info = slot.info;
         // Both halves of the segmentation at once (Segmenter::segment): edge placement reads
         // the frame and the background, still in the cache, instead of a copy of the differences.
-        if (updateBackground(frame, job)) {
-          if (job.geometry_now) acceptGeometry();
+        if (updateBackground(primary, frame, job.geometry_now)) {
+          if (job.geometry_now) acceptGeometry(primary);
           trackObjects(job.info, segmenter.segment(frame, background.image(),
                                                    segmenter.thresholdFor(background.noiseSigma())));
         }
@@ -489,16 +571,198 @@ struct Pipeline::Impl final : TrackSink {
 
   // Analysis thread (two threads): the second half of the segmentation, then tracking.
   void finishFrame(const Work& job) {
-    if (job.geometry_now) acceptGeometry();
+    if (job.geometry_now) acceptGeometry(primary);
     trackObjects(job.info, segmenter.finish(job.handoff));
   }
 
   void trackObjects(const camera::FrameInfo& info, std::span<const DetectedObject> objects) {
-    const auto& c = segmenter.counters();
+    storeRejected(segmenter.counters());
+    tracker.update(info, objects, frame_width, *this);
+  }
+
+  void storeRejected(const SegmentationCounters& c) noexcept {
     rejected_edge.store(c.rejected_edge, std::memory_order_relaxed);
     rejected_small.store(c.rejected_small, std::memory_order_relaxed);
     rejected_large.store(c.rejected_large, std::memory_order_relaxed);
-    tracker.update(info, objects, frame_width, *this);
+  }
+
+  // --- frame workers (the frame split). Worker `me` reads every frame in order: the frames of
+  // the blocks it owns (block b belongs to worker b % 2) it segments into the block's buffer,
+  // the others only update its background (which reads the pixels of sample frames alone), so
+  // that both backgrounds are the one background of a single thread at every frame.
+  void frameWorker(int me) noexcept {
+    startThread(me == 0 ? "pc-frames-0" : "pc-frames-1", 0);
+    Analyser& a = me == 0 ? primary : *secondary;
+    FrameQueue& queue = *frame_queues[static_cast<std::size_t>(me)];
+    const int max_objects = config.segmentation.max_objects;
+    std::int64_t seq = 0;  // frames read so far (every worker reads the same sequence)
+    Block* block = nullptr;  // the owned block being filled
+    int in_block = 0;        // its frames done
+    bool failed = false;
+    for (;;) {
+      std::int32_t index = FrameRing::kEndOfStream;
+      if (!queue.wait_dequeue_timed(index, kWait)) {
+        drainTracking();  // status messages while no frame comes
+        continue;
+      }
+      if (index == FrameRing::kEndOfStream) break;
+      const std::int64_t b = seq / block_frames;
+      in_block = static_cast<int>(seq % block_frames);
+      ++seq;
+      camera::FrameSlot& slot = ring.slot(index);
+      const ImageView16 frame = viewOf(slot);
+      const bool fits = frame.width == frame_width && frame.height == frame_height;
+      if (b % 2 == me) {
+        if (in_block == 0) block = &claimBlock(b);
+        BlockFrame& f = block->frames[static_cast<std::size_t>(in_block)];
+        f.info = slot.info;
+        f.geometry_now = false;
+        f.object_count = 0;
+        f.kind = Work::Kind::corrupt;
+        if (fits && !failed) {
+          try {
+            f.kind = Work::Kind::not_ready;
+            if (updateBackground(a, frame, f.geometry_now)) {
+              const auto objects = a.segmenter.segment(frame, a.background.image(),
+                                                       a.segmenter.thresholdFor(a.background.noiseSigma()));
+              const std::size_t n = std::min<std::size_t>(objects.size(), static_cast<std::size_t>(max_objects));
+              std::copy_n(objects.begin(), n,
+                          block->objects.begin() + static_cast<std::ptrdiff_t>(in_block) * max_objects);
+              f.object_count = static_cast<std::uint32_t>(n);
+              f.kind = Work::Kind::segmented;
+            }
+          } catch (...) {  // set-up work (geometry) on the first ready frame
+            failWith(std::current_exception());
+            failed = true;
+            f.kind = Work::Kind::failed;
+          }
+        }
+        const auto& c = a.segmenter.counters();
+        f.rejected_edge = c.rejected_edge;
+        f.rejected_small = c.rejected_small;
+        f.rejected_large = c.rejected_large;
+        ++in_block;
+        if (in_block == block_frames || queue.size_approx() == 0) publishFrames(*block, in_block);
+        if (in_block == block_frames) block = nullptr;
+      } else if (fits && !failed) {
+        try {
+          bool ignored = false;
+          updateBackground(a, frame, ignored);
+        } catch (...) {
+          failWith(std::current_exception());
+          failed = true;
+        }
+      }
+      doneWithSlot(index);
+    }
+    if (block != nullptr) publishFrames(*block, in_block);  // the last block, short
+    drainTracking();
+  }
+
+  void failWith(std::exception_ptr e) noexcept {
+    std::lock_guard lock(mutex);
+    if (!error) error = e;
+    stop.store(true);
+  }
+
+  // The buffer for owned block b, once the tracker is done with the block that used it last.
+  Block& claimBlock(std::int64_t b) noexcept {
+    while (blocks_tracked.load(std::memory_order_acquire) <= b - kBlocks) {
+      drainTracking();
+      std::unique_lock lock(block_mutex);
+      block_freed.wait_for(lock, kWait, [&] { return blocks_tracked.load(std::memory_order_acquire) > b - kBlocks; });
+    }
+    return blocks[static_cast<std::size_t>(b % kBlocks)];
+  }
+
+  // The owner: the first `frames` frames of `block` are done.
+  void publishFrames(Block& block, int frames) noexcept {
+    if (block.filled.load(std::memory_order_relaxed) == frames) return;
+    block.filled.store(frames, std::memory_order_seq_cst);
+    drainTracking();
+  }
+
+  // The last worker to finish with a slot gives the lent frame back and the slot to the ring.
+  void doneWithSlot(std::int32_t index) noexcept {
+    if (slot_readers[static_cast<std::size_t>(index)].fetch_sub(1, std::memory_order_acq_rel) != 1) return;
+    camera::FrameSlot& slot = ring.slot(index);
+    std::lock_guard lock(release_mutex);
+    if (slot.isLent()) camera.returnFrame(slot);
+    ring.release(index);
+  }
+
+  // Tracks every published frame in order, if no other worker is doing so; publishes the status
+  // when it is due. No frame is left behind: a worker that publishes frames and finds the token
+  // taken relies on the holder's check after clearing it (all four operations seq_cst, so either
+  // the holder sees the new frames or the worker's exchange sees the token free).
+  void drainTracking() noexcept {
+    const auto interval = std::chrono::duration<double>(config.status_interval_s);
+    for (;;) {
+      bool expected = false;
+      if (!tracking_busy.compare_exchange_strong(expected, true, std::memory_order_seq_cst)) return;
+      for (;;) {
+        Block& block = blocks[static_cast<std::size_t>(next_block % kBlocks)];
+        const int filled = block.filled.load(std::memory_order_seq_cst);
+        if (filled <= block.tracked) break;
+        trackFrames(block, filled, static_cast<int>(next_block % 2));
+        if (block.tracked < block_frames) break;
+        // The buffer is free for the block kBlocks on.
+        block.tracked = 0;
+        block.filled.store(0, std::memory_order_relaxed);
+        ++next_block;
+        blocks_tracked.store(next_block, std::memory_order_seq_cst);
+        { std::lock_guard lock(block_mutex); }
+        block_freed.notify_all();
+      }
+      if (Clock::now() - last_status_time >= interval) publishStatusNow(last_status_time, last_status_processed);
+      const Block& last = blocks[static_cast<std::size_t>(next_block % kBlocks)];
+      const int tracked = last.tracked;
+      tracking_busy.store(false, std::memory_order_seq_cst);
+      if (last.filled.load(std::memory_order_seq_cst) <= tracked) return;
+    }
+  }
+
+  // Tracks the block's frames [block.tracked, filled).
+  void trackFrames(Block& block, int filled, int owner) noexcept {
+    const Analyser& a = owner == 0 ? primary : *secondary;
+    std::int64_t processed = 0, corrupt = 0;
+    for (int i = block.tracked; i < filled; ++i) {
+      const BlockFrame& f = block.frames[static_cast<std::size_t>(i)];
+      if (f.kind == Work::Kind::corrupt || tracking_failed) {
+        ++corrupt;
+        continue;
+      }
+      ++processed;
+      if (f.kind != Work::Kind::segmented) continue;
+      try {
+        if (f.geometry_now) acceptGeometry(a);
+        const auto first = block.objects.begin() + static_cast<std::ptrdiff_t>(i) * config.segmentation.max_objects;
+        tracker.update(f.info, std::span<const DetectedObject>(&*first, f.object_count), frame_width, *this);
+      } catch (...) {  // set-up work (geometry callback, tracker allocation)
+        failWith(std::current_exception());
+        tracking_failed = true;
+      }
+    }
+    block.tracked = filled;
+    const BlockFrame& newest = block.frames[static_cast<std::size_t>(filled - 1)];
+    SegmentationCounters& mine = worker_counters[static_cast<std::size_t>(owner)];
+    mine.rejected_edge = newest.rejected_edge;
+    mine.rejected_small = newest.rejected_small;
+    mine.rejected_large = newest.rejected_large;
+    SegmentationCounters sum = worker_counters[0];
+    sum.rejected_edge += worker_counters[1].rejected_edge;
+    sum.rejected_small += worker_counters[1].rejected_small;
+    sum.rejected_large += worker_counters[1].rejected_large;
+    storeRejected(sum);
+    if (corrupt > 0) frames_corrupt_ana.fetch_add(corrupt, std::memory_order_release);
+    frames_processed.fetch_add(processed, std::memory_order_release);
+  }
+
+  // After both workers have ended (the run's thread): the tracks still open, the last status.
+  void finishFrameWorkers() noexcept {
+    drainTracking();
+    tracker.finishAll(*this);
+    publishStatusNow(last_status_time, last_status_processed);
   }
 };
 
@@ -559,13 +823,19 @@ void Pipeline::run() {
   im.camera.start();  // throws CameraError: nothing measured yet
   im.camera_state.store(1);
   const bool split = im.config.analysis_threads > 1;
-  std::thread analysis([&im, split] { split ? im.analyse() : im.analyseAlone(); });
-  std::thread pixels;
-  if (split) pixels = std::thread([&im] { im.pixels(); });
+  std::thread analysis, pixels;
+  if (im.block_frames > 0) {
+    analysis = std::thread([&im] { im.frameWorker(0); });
+    pixels = std::thread([&im] { im.frameWorker(1); });
+  } else {
+    analysis = std::thread([&im, split] { split ? im.analyse() : im.analyseAlone(); });
+    if (split) pixels = std::thread([&im] { im.pixels(); });
+  }
   std::thread acquisition([&im] { im.acquire(); });
   acquisition.join();
   if (pixels.joinable()) pixels.join();
   analysis.join();
+  if (im.block_frames > 0) im.finishFrameWorkers();
   im.camera.stop();
   std::exception_ptr err;
   {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "parachute/pipeline/PipelineConfig.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -45,6 +46,27 @@ Polarity parsePolarity(const char* text) {
     if (std::strcmp(text, "both") == 0) return Polarity::both;
   }
   fail("segmentation.polarity", text ? text : "(null)", "must be one of dark, bright, both");
+}
+
+const char* toString(AnalysisSplit s) noexcept {
+  switch (s) {
+    case AnalysisSplit::frames: return "frames";
+    case AnalysisSplit::stages: return "stages";
+  }
+  return "?";
+}
+
+AnalysisSplit parseAnalysisSplit(const char* text) {
+  if (text != nullptr) {
+    if (std::strcmp(text, "frames") == 0) return AnalysisSplit::frames;
+    if (std::strcmp(text, "stages") == 0) return AnalysisSplit::stages;
+  }
+  fail("analysis_split", text ? text : "(null)", "must be one of frames, stages");
+}
+
+int PipelineConfig::analysisBlockFrames() const noexcept {
+  constexpr int kBlockFrames = 16;
+  return std::max(1, std::min(kBlockFrames, ring.slot_count / 4));
 }
 
 void PipelineConfig::validate() const {

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -306,15 +307,26 @@ TEST(Pipeline, ReadsLentFramesInPlaceAndGivesEachBackOnceWithTheSameResultsAsCop
   EXPECT_EQ(lent.points.size(), copied.points.size());
 }
 
-class PipelineThreads : public ::testing::TestWithParam<int> {};
+// How the frames are analysed: one thread, or two split by stages or by blocks of frames.
+struct Layout {
+  int threads;
+  AnalysisSplit split;
+};
+void PrintTo(const Layout& l, std::ostream* os) { *os << l.threads << " thread(s), split " << toString(l.split); }
+std::string layoutName(const ::testing::TestParamInfo<Layout>& info) {
+  return info.param.threads == 1 ? std::string("OneThread") : std::string("TwoThreadsBy_") + toString(info.param.split);
+}
+
+class PipelineThreads : public ::testing::TestWithParam<Layout> {};
 
 TEST_P(PipelineThreads, GivesBackLentFramesThatItDropsAndTheCountersStillAddUp) {
   DrawnCamera cam(/*live*/ true, 1500, 6, 40, 5.0, /*lend_buffers*/ 3);
   Collector pub;
   pub.cell_delay = std::chrono::milliseconds(30);
   PipelineConfig c = testConfig();
-  c.ring.slot_count = 2;
-  c.analysis_threads = GetParam();
+  c.ring.slot_count = 2;  // the frame split then alternates single frames
+  c.analysis_threads = GetParam().threads;
+  c.analysis_split = GetParam().split;
   Pipeline p(c, cam, analytic(), pub);
   p.run();
   const results::DaemonStatus s = p.status();
@@ -333,7 +345,8 @@ TEST_P(PipelineThreads, ReplayMeasuresEveryCellAndGivesBackEveryLentFrame) {
   DrawnCamera cam(/*live*/ false, 400, 6, 40, 5.0, /*lend_buffers*/ 9);
   Collector pub;
   PipelineConfig c = testConfig();
-  c.analysis_threads = GetParam();
+  c.analysis_threads = GetParam().threads;
+  c.analysis_split = GetParam().split;
   Pipeline p(c, cam, analytic(), pub);
   p.run();
   const results::DaemonStatus s = p.status();
@@ -347,7 +360,10 @@ TEST_P(PipelineThreads, ReplayMeasuresEveryCellAndGivesBackEveryLentFrame) {
   EXPECT_TRUE(p.geometry().valid);
 }
 
-INSTANTIATE_TEST_SUITE_P(AnalysisThreads, PipelineThreads, ::testing::Values(1, 2));
+INSTANTIATE_TEST_SUITE_P(AnalysisThreads, PipelineThreads,
+                         ::testing::Values(Layout{1, AnalysisSplit::frames}, Layout{2, AnalysisSplit::stages},
+                                           Layout{2, AnalysisSplit::frames}),
+                         layoutName);
 
 TEST(Pipeline, RefusesASteadyRegionOutsideTheRoiAtConstruction) {
   DrawnCamera cam(false, 10, 1, 40, 5.0);

@@ -78,6 +78,8 @@ json runJson(const bench::PipelineRunResult& r) {
           {"cpu_acquire_us_per_frame", r.cpu_acquire_us_per_frame},
           {"cpu_pixels_us_per_frame", r.cpu_pixels_us_per_frame},
           {"cpu_analysis_us_per_frame", r.cpu_analysis_us_per_frame},
+          {"cpu_frame_worker_0_us_per_frame", r.cpu_worker0_us_per_frame},
+          {"cpu_frame_worker_1_us_per_frame", r.cpu_worker1_us_per_frame},
           {"cpu_sinks_us_per_frame", r.cpu_sinks_us_per_frame},
           {"latency_samples", r.latency_samples},
           {"latency_p50_us", r.latency_p50_us},
@@ -109,9 +111,15 @@ void printRun(const char* title, const bench::PipelineRunResult& r) {
   std::printf("  throughput      %.0f frames/s, %.0f cells/s (%lld cells in %.2f s)\n", r.framesPerS(),
               r.wall_s > 0 ? static_cast<double>(r.cells) / r.wall_s : 0.0, static_cast<long long>(r.cells), r.wall_s);
   std::printf("  CPU             %.1f us per processed frame (all threads, getrusage)\n", r.cpuUsPerFrame());
-  std::printf("  CPU by thread   acquisition %.1f, pixels %.1f, analysis %.1f, sinks %.1f us per frame\n",
-              r.cpu_acquire_us_per_frame, r.cpu_pixels_us_per_frame, r.cpu_analysis_us_per_frame,
-              r.cpu_sinks_us_per_frame);
+  if (r.cpu_worker0_us_per_frame > 0 || r.cpu_worker1_us_per_frame > 0) {
+    std::printf("  CPU by thread   acquisition %.1f, frame workers %.1f + %.1f, sinks %.1f us per frame\n",
+                r.cpu_acquire_us_per_frame, r.cpu_worker0_us_per_frame, r.cpu_worker1_us_per_frame,
+                r.cpu_sinks_us_per_frame);
+  } else {
+    std::printf("  CPU by thread   acquisition %.1f, pixels %.1f, analysis %.1f, sinks %.1f us per frame\n",
+                r.cpu_acquire_us_per_frame, r.cpu_pixels_us_per_frame, r.cpu_analysis_us_per_frame,
+                r.cpu_sinks_us_per_frame);
+  }
   std::printf("  latency         p50 %.0f us, p99 %.0f us, max %.0f us (%lld cells)\n", r.latency_p50_us,
               r.latency_p99_us, r.latency_max_us, static_cast<long long>(r.latency_samples));
   std::printf("  memory          RSS %.1f MB after warm-up, %.1f MB max after, %.1f MB at the end; peak %.1f MB\n",
@@ -304,13 +312,13 @@ int runStandard(const Args& a, const surface::CalibrationSurface& surf) {
   std::printf("ratios          pipeline / reference = %.1f x; pipeline / streaming read = %.3f\n",
               ref_fps > 0 ? fps / ref_fps : 0.0, fps / stream_fps);
   if (ref_cpu_us > 0) {
-    std::printf("CPU ratios      reference CPU per frame / pipeline CPU per frame = %.2f (all threads), %.2f (analysis "
-                "thread alone)\n",
+    std::printf("CPU ratios      reference CPU per frame / pipeline CPU per frame = %.2f (all threads), %.2f (busiest "
+                "analysis thread alone)\n",
                 ref_cpu_us / r.cpuUsPerFrame(),
-                r.cpu_analysis_us_per_frame > 0 ? ref_cpu_us / r.cpu_analysis_us_per_frame : 0.0);
+                r.busiestAnalysisUsPerFrame() > 0 ? ref_cpu_us / r.busiestAnalysisUsPerFrame() : 0.0);
     j["cpu_ratio_reference_vs_pipeline"] = ref_cpu_us / r.cpuUsPerFrame();
     j["cpu_ratio_reference_vs_analysis_thread"] =
-        r.cpu_analysis_us_per_frame > 0 ? ref_cpu_us / r.cpu_analysis_us_per_frame : 0.0;
+        r.busiestAnalysisUsPerFrame() > 0 ? ref_cpu_us / r.busiestAnalysisUsPerFrame() : 0.0;
   }
   if (a.also_copy && ref_fps > 0) {
     std::printf("                the other camera mode: %.0f frames/s = %.1f x the reference\n", copy_fps,
@@ -362,13 +370,13 @@ int runSweep(const Args& a, const surface::CalibrationSurface& surf) {
     std::snprintf(frame, sizeof frame, "%dx%d", p.w, p.h);
     const double ref_cpu_us = 1e6 * rr.cpu_s / static_cast<double>(rr.frames);
     std::printf("%-10s %6.1f %7.2f %10.0f %9.1f %9.1f %9.2f %10.0f %9.1f %10.0f %7.1fx %7.2fx\n", frame, p.cells,
-                w.objects_per_frame, r.framesPerS(), r.cpuUsPerFrame(), r.cpu_analysis_us_per_frame, ns_px, ref_fps,
+                w.objects_per_frame, r.framesPerS(), r.cpuUsPerFrame(), r.busiestAnalysisUsPerFrame(), ns_px, ref_fps,
                 ref_cpu_us, stream_fps, r.framesPerS() / ref_fps, ref_cpu_us / r.cpuUsPerFrame());
     std::fflush(stdout);
     rows.push_back({{"width", p.w}, {"height", p.h}, {"cells_in_view", p.cells},
                     {"objects_per_frame", w.objects_per_frame}, {"frames_per_s", r.framesPerS()},
                     {"cpu_us_per_frame", r.cpuUsPerFrame()}, {"cpu_ns_per_px", ns_px},
-                    {"cpu_analysis_us_per_frame", r.cpu_analysis_us_per_frame},
+                    {"cpu_analysis_us_per_frame", r.busiestAnalysisUsPerFrame()},
                     {"reference_cpu_us_per_frame", 1e6 * rr.cpu_s / static_cast<double>(rr.frames)},
                     {"reference_frames_per_s", ref_fps}, {"streaming_read_frames_per_s", stream_fps},
                     {"cells", r.cells}, {"frames_dropped", r.status.frames_dropped}});
@@ -404,7 +412,10 @@ int main(int argc, char** argv) {
                "the camera copies each frame into a ring slot (default: lends it, zero-copy)");
   app.add_option("--analysis-threads", a.run.analysis_threads,
                  "0: automatic, as the daemon (2 at full speed, 1 paced live); 1: one analysis thread; "
-                 "2: a pixel thread and an analysis thread")->capture_default_str();
+                 "2: two threads, shared as --analysis-split says")->capture_default_str();
+  app.add_option("--analysis-split", a.run.analysis_split,
+                 "with two analysis threads: frames (each segments every other block of frames) or "
+                 "stages (a pixel thread and an analysis thread)")->capture_default_str();
   app.add_flag("--also-copy", a.also_copy,
                "standard run: the pipeline once more with the other camera mode (copying / lending)");
   std::string ring_slot;

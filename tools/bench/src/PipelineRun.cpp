@@ -58,6 +58,7 @@ double quantile(std::vector<double> v, double q) {
 // CPU seconds (user + system) of this process's threads, summed by thread name prefix.
 struct ThreadCpu {
   double acquire = 0, pixels = 0, analysis = 0, sinks = 0;
+  double workers[2] = {0, 0};  // the frame split's two frame workers
 };
 ThreadCpu threadCpu() {
   ThreadCpu t;
@@ -81,6 +82,8 @@ ThreadCpu threadCpu() {
     if (comm.rfind("pc-acquire", 0) == 0) t.acquire += cpu;
     else if (comm.rfind("pc-pixels", 0) == 0) t.pixels += cpu;
     else if (comm.rfind("pc-analysis", 0) == 0) t.analysis += cpu;
+    else if (comm == "pc-frames-0") t.workers[0] += cpu;
+    else if (comm == "pc-frames-1") t.workers[1] += cpu;
     else if (comm.rfind("sink", 0) == 0) t.sinks += cpu;
   }
   return t;
@@ -118,6 +121,8 @@ void PipelineRunOptions::validate(int w, int h) const {
   if (analysis_threads < 0 || analysis_threads > 2)
     throw std::invalid_argument("--analysis-threads = " + std::to_string(analysis_threads) +
                                 ": must be 0 (automatic, as the daemon), 1 or 2");
+  if (analysis_split != "frames" && analysis_split != "stages")
+    throw std::invalid_argument("--analysis-split = " + analysis_split + ": must be frames or stages");
   if (ring_slots != 0 && (ring_slots < 2 || ring_slots > 65536))
     throw std::invalid_argument("--ring-slots = " + std::to_string(ring_slots) + ": must be 0 (automatic) or in [2, 65536]");
   if (driver_buffer_frames < 0)
@@ -148,6 +153,7 @@ PipelineRunResult runPipeline(std::shared_ptr<const FrameBlock> block, const sur
   cfg.ring.slot_count = o.ring_slots;
   cfg.realtime_priority = o.realtime_priority;
   cfg.analysis_threads = o.analysis_threads;
+  cfg.analysis_split = pipeline::parseAnalysisSplit(o.analysis_split.c_str());
   cfg.ring.max_frame_width_px = o.ring_slot_width_px;
   cfg.ring.max_frame_height_px = o.ring_slot_height_px;
   if (o.entrance_x_px < 0) cfg.geometry.entrance_x_px = o.entrance_x_px;
@@ -207,7 +213,7 @@ PipelineRunResult runPipeline(std::shared_ptr<const FrameBlock> block, const sur
   std::atomic<bool> done{false};
   double rss_warm = 0, rss_max = 0;
   std::array<double, 5> trace{};
-  double cpu_acquire = 0, cpu_pixels = 0, cpu_analysis = 0, cpu_sinks = 0;
+  double cpu_acquire = 0, cpu_pixels = 0, cpu_analysis = 0, cpu_sinks = 0, cpu_workers[2] = {0, 0};
   std::int64_t cpu_frames = 0;
   int next_mark = 0;
   std::thread monitor([&] {
@@ -220,6 +226,8 @@ PipelineRunResult runPipeline(std::shared_ptr<const FrameBlock> block, const sur
         cpu_acquire = c.acquire;
         cpu_pixels = c.pixels;
         cpu_analysis = c.analysis;
+        cpu_workers[0] = c.workers[0];
+        cpu_workers[1] = c.workers[1];
         cpu_sinks = c.sinks;
         cpu_frames = s.frames_processed;
       }
@@ -257,6 +265,8 @@ PipelineRunResult runPipeline(std::shared_ptr<const FrameBlock> block, const sur
     r.cpu_acquire_us_per_frame = cpu_acquire * per;
     r.cpu_pixels_us_per_frame = cpu_pixels * per;
     r.cpu_analysis_us_per_frame = cpu_analysis * per;
+    r.cpu_worker0_us_per_frame = cpu_workers[0] * per;
+    r.cpu_worker1_us_per_frame = cpu_workers[1] * per;
     r.cpu_sinks_us_per_frame = cpu_sinks * per;
   }
   r.cells = tap.cells();

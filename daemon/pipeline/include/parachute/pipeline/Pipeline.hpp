@@ -7,16 +7,27 @@
 //                                     aggregation -> ResultPublisher (publishCell /
 //                                     publishTrajectory / publishStatus)
 // With PipelineConfig::analysis_threads = 2 (automatic, 0, picks it for a replay source) the
-// analysis is split over two threads:
+// analysis is shared by two threads, as analysis_split says:
+//  - frames (default): two frame workers "pc-frames-0", "pc-frames-1" each read every frame in
+//    order (a queue each from the acquisition thread). Block b of analysisBlockFrames()
+//    consecutive frames (16 by default) belongs to worker b % 2, which segments it whole
+//    (background, Segmenter::segment) into one of four block buffers; on the other worker's
+//    blocks a worker only updates its own copy of the median background (which reads the pixels
+//    of sample frames alone), so both copies are at every frame the background a single thread
+//    would have. A slot goes back to the ring when both workers are done with it. Completed
+//    blocks are tracked, measured and published in frame order by whichever worker finds the
+//    tracker free (a token; the publisher is called by one thread at a time). Replay latency
+//    grows by up to two blocks.
+//  - stages:
 //   pixel thread "pc-pixels":         background update, threshold pass, labelling, the
 //                                     detected pixels' differences (Segmenter::prepare);
 //                                     gives the slot back -> hand-off queue
 //   analysis thread "pc-analysis":    edge placement, clean-up, moments (Segmenter::finish;
 //                                     no pixels read) -> tracking -> aggregation -> publisher
-// Frames pass each stage in order; the results are those of running the stages one after the
-// other on one thread, bit for bit. The hand-off queue holds up to 32 prepared frames (no more
-// than the ring's slots, and within 128 MB); when it is full the pixel thread waits and the ring
-// fills behind it.
+//    The hand-off queue holds up to 32 prepared frames (no more than the ring's slots, and
+//    within 128 MB); when it is full the pixel thread waits and the ring fills behind it.
+// Either way the results are those of running the stages one after the other on one thread,
+// bit for bit.
 //
 // Drop policy (written down, counted): a live camera (CameraInfo::live) never waits; when no
 // slot is free the frame is grabbed into a scratch slot and counted as dropped. A replay source
@@ -25,7 +36,8 @@
 //
 // Zero-copy: the ring's slots accept lent frames (camera::FrameSlot). A camera that lends its
 // own buffer is given it back (Camera::returnFrame, from the thread that read its pixels last:
-// the analysis thread, or the pixel thread with two) as soon as its pixels have been read, or at
+// the analysis thread, the pixel thread, or the frame worker done with it last) as soon as its
+// pixels have been read, or at
 // once on the acquisition thread when the frame is dropped; every
 // lent frame is returned exactly once, also when the run stops or fails.
 //

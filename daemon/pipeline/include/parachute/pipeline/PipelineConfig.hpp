@@ -55,6 +55,15 @@ const char* toString(Polarity p) noexcept;
 /// "dark", "bright" or "both"; throws std::invalid_argument naming the value otherwise.
 Polarity parsePolarity(const char* text);
 
+/// How two analysis threads share the work (PipelineConfig::analysis_split).
+enum class AnalysisSplit : std::uint8_t {
+  frames,  ///< each thread segments every other block of consecutive frames
+  stages,  ///< one thread the pixel pass of every frame, the other the rest
+};
+const char* toString(AnalysisSplit s) noexcept;
+/// "frames" or "stages"; throws std::invalid_argument naming the value otherwise.
+AnalysisSplit parseAnalysisSplit(const char* text);
+
 struct SegmentationConfig {
   /// Threshold = max(threshold_sigma * sigma_noise, threshold_min_grey), where sigma_noise is a
   /// robust (MAD) estimate of the frame-to-background noise, refreshed with the background.
@@ -143,14 +152,25 @@ struct PipelineConfig {
   /// the threads then run normally and Pipeline::warnings() says so.
   int realtime_priority = 10;
   /// Threads that analyse the frames, in [0, 2]. 1: one analysis thread does background,
-  /// segmentation, tracking and measurement. 2: a pixel thread does the background update, the
-  /// threshold pass and the labelling, the analysis thread the rest (edge placement, clean-up,
-  /// tracking, ...); the same results bit for bit. 0 (default): automatic, resolved by the
+  /// segmentation, tracking and measurement. 2: two threads share that work as analysis_split
+  /// says; the same results bit for bit. 0 (default): automatic, resolved by the
   /// Pipeline from the camera: 2 for a replay source when the process may use at least two CPUs
-  /// (full-speed replay gains 15-18 % at 2048 x 48 on the 2-core VM), otherwise 1, and 1 for a
-  /// live camera (one wake-up per frame instead of two, lower latency; docs/performance.md,
-  /// 2026-12-18).
+  /// (full-speed replay gains ~40 % with the frame split at 2048 x 48 on the 2-core VM), otherwise
+  /// 1, and 1 for a live camera (less CPU and latency per frame; docs/performance.md).
   int analysis_threads = 0;
+  /// With two analysis threads, how they share the work (the results are the same bit for bit):
+  ///  - frames (default): each thread segments every other block of analysis_block_frames()
+  ///    consecutive frames from start to end (background, segmentation, edges, moments) and
+  ///    keeps its own exact copy of the median background, updated on every frame (the other
+  ///    thread's blocks cost it only the median update); whichever thread completes a block
+  ///    tracks the completed blocks in frame order. Latency grows by up to two blocks (replay).
+  ///  - stages: a pixel thread makes the background update, threshold pass and labelling of
+  ///    every frame, the analysis thread the rest (one hand-off per frame; lower latency).
+  AnalysisSplit analysis_split = AnalysisSplit::frames;
+
+  /// Frames per block of the frame split: 16, or a quarter of the ring's slots if that is fewer
+  /// (at least 1), so that the blocks both threads hold fit the ring.
+  int analysisBlockFrames() const noexcept;
 
   /// Checks every value that does not need the frame. Throws std::invalid_argument
   /// "<table>.<key> = <value>: <what is wrong>".

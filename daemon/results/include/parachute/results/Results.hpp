@@ -99,7 +99,9 @@ struct RunMetadata {
 
 /// Where the pipeline hands its results. Implementations must be non-blocking, non-throwing and
 /// allocation-free in publish*(): they enqueue and return (a full queue counts a loss rather
-/// than blocking the analysis thread). Called from the analysis thread only.
+/// than blocking the analysis thread). Called by one pipeline thread at a time, never concurrently,
+/// each call ordered after the last (the analysis thread, the frame worker that tracks, or at the
+/// end of Pipeline::run() its caller).
 class ResultPublisher {
  public:
   virtual ~ResultPublisher() = default;

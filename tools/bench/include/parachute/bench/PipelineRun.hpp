@@ -33,6 +33,7 @@ struct PipelineRunOptions {
   /// whose DMA buffers hold the frames); true: it copies each frame into a ring slot.
   bool copy_frames = false;
   int analysis_threads = 0;          ///< PipelineConfig::analysis_threads (0 automatic, 1 or 2)
+  std::string analysis_split = "frames";  ///< PipelineConfig::analysis_split: frames or stages
   /// Paced (live) runs: SCHED_FIFO priority of the pipeline threads (PipelineConfig's
   /// realtime_priority, whose default this is); 0 = normal scheduling.
   int realtime_priority = 10;
@@ -59,6 +60,14 @@ struct PipelineRunResult {
   double cpu_pixels_us_per_frame = 0;    ///< pixel thread: background, threshold, labelling, edge placement
   double cpu_analysis_us_per_frame = 0;  ///< analysis thread: clean-up, moments, tracking, measurement
   double cpu_sinks_us_per_frame = 0;     ///< LCM and HDF5 sink threads
+  double cpu_worker0_us_per_frame = 0;   ///< frame split: frame worker 0 (all of a frame's analysis)
+  double cpu_worker1_us_per_frame = 0;   ///< frame split: frame worker 1
+  /// The analysis thread's CPU per frame, or the busier frame worker's with the frame split.
+  double busiestAnalysisUsPerFrame() const noexcept {
+    return cpu_analysis_us_per_frame > 0 ? cpu_analysis_us_per_frame
+                                         : (cpu_worker0_us_per_frame > cpu_worker1_us_per_frame ? cpu_worker0_us_per_frame
+                                                                                                 : cpu_worker1_us_per_frame);
+  }
   std::int64_t cells = 0;            ///< CellResults published
   std::int64_t latency_samples = 0;
   double latency_p50_us = 0, latency_p99_us = 0, latency_max_us = 0;
