@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -317,16 +318,23 @@ std::string layoutName(const ::testing::TestParamInfo<Layout>& info) {
   return info.param.threads == 1 ? std::string("OneThread") : std::string("TwoThreadsBy_") + toString(info.param.split);
 }
 
-class PipelineThreads : public ::testing::TestWithParam<Layout> {};
+class PipelineThreads : public ::testing::TestWithParam<Layout> {
+ protected:
+  // testConfig() in this test's layout.
+  static PipelineConfig layoutConfig() {
+    PipelineConfig c = testConfig();
+    c.analysis_threads = GetParam().threads;
+    c.analysis_split = GetParam().split;
+    return c;
+  }
+};
 
 TEST_P(PipelineThreads, GivesBackLentFramesThatItDropsAndTheCountersStillAddUp) {
   DrawnCamera cam(/*live*/ true, 1500, 6, 40, 5.0, /*lend_buffers*/ 3);
   Collector pub;
   pub.cell_delay = std::chrono::milliseconds(30);
-  PipelineConfig c = testConfig();
+  PipelineConfig c = layoutConfig();
   c.ring.slot_count = 2;  // the frame split then alternates single frames
-  c.analysis_threads = GetParam().threads;
-  c.analysis_split = GetParam().split;
   Pipeline p(c, cam, analytic(), pub);
   p.run();
   const results::DaemonStatus s = p.status();
@@ -344,10 +352,7 @@ TEST_P(PipelineThreads, GivesBackLentFramesThatItDropsAndTheCountersStillAddUp) 
 TEST_P(PipelineThreads, ReplayMeasuresEveryCellAndGivesBackEveryLentFrame) {
   DrawnCamera cam(/*live*/ false, 400, 6, 40, 5.0, /*lend_buffers*/ 9);
   Collector pub;
-  PipelineConfig c = testConfig();
-  c.analysis_threads = GetParam().threads;
-  c.analysis_split = GetParam().split;
-  Pipeline p(c, cam, analytic(), pub);
+  Pipeline p(layoutConfig(), cam, analytic(), pub);
   p.run();
   const results::DaemonStatus s = p.status();
   EXPECT_EQ(s.frames_in, 400);
@@ -358,6 +363,33 @@ TEST_P(PipelineThreads, ReplayMeasuresEveryCellAndGivesBackEveryLentFrame) {
   EXPECT_EQ(cam.badReturns(), 0);
   EXPECT_EQ(pub.cells.size(), 6u);
   EXPECT_TRUE(p.geometry().valid);
+}
+
+// A set-up error on a pipeline thread (here the geometry callback, which runs where the first
+// segmented frame is tracked) stops the run: run() drains, rethrows it, publishes no cell, and
+// every frame is accounted for (frames after the error count as corrupt) and every lent frame
+// given back.
+TEST_P(PipelineThreads, AnErrorOnAPipelineThreadStopsTheRunAndIsRethrownAfterTheDrain) {
+  DrawnCamera cam(/*live*/ false, 400, 6, 40, 5.0, /*lend_buffers*/ 9);
+  Collector pub;
+  Pipeline p(layoutConfig(), cam, analytic(), pub);
+  p.onGeometry([](const ChannelGeometry&) { throw std::runtime_error("geometry callback failed"); });
+  try {
+    p.run();
+    ADD_FAILURE() << "run() returned without the callback's error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "geometry callback failed");
+  }
+  const results::DaemonStatus s = p.status();
+  EXPECT_EQ(s.frames_in, s.frames_processed + s.frames_dropped + s.frames_corrupt + s.frames_in_flight);
+  EXPECT_EQ(s.frames_in_flight, 0);
+  // The camera was stopped: a replay is never more than the ring's 8 slots ahead of the analysis,
+  // and the error comes with the first segmented frame (~20).
+  EXPECT_LT(s.frames_in, 100);
+  EXPECT_EQ(cam.returned(), cam.lent());
+  EXPECT_EQ(cam.outstanding(), 0);
+  EXPECT_EQ(cam.badReturns(), 0);
+  EXPECT_TRUE(pub.cells.empty());
 }
 
 INSTANTIATE_TEST_SUITE_P(AnalysisThreads, PipelineThreads,
