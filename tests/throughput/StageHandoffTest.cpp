@@ -146,7 +146,7 @@ INSTANTIATE_TEST_SUITE_P(AnalysisThreads, StageHandoff,
                          ::testing::Values(Layout{1, pipeline::AnalysisSplit::frames, 8},
                                            Layout{2, pipeline::AnalysisSplit::stages, 8},
                                            Layout{2, pipeline::AnalysisSplit::frames, 8},
-                                           Layout{2, pipeline::AnalysisSplit::frames, 64}),
+                                           Layout{2, pipeline::AnalysisSplit::frames, 128}),
                          layoutName);
 
 }  // namespace

@@ -259,7 +259,7 @@ std::vector<Entry> buildEntries() {
   v.push_back(boolean("measurement.publish_trajectory", "publish each measured cell's trajectory points", REF(pipeline.measurement.publish_trajectory)));
   v.push_back(boolean("measurement.shape_correction", "correct Ta, eps and area for the pixel grid and optics (0.325 um/px model; docs/accuracy.md)", REF(pipeline.measurement.shape_correction)));
   // [ring]
-  v.push_back(integer("ring.slot_count", "frames", "preallocated frame slots, in [2, 65536]; 0 = automatic: 64 for replay, 200 ms of frames for a live camera (at least 64, at most 1 GiB)", REF(pipeline.ring.slot_count)));
+  v.push_back(integer("ring.slot_count", "frames", "preallocated frame slots, in [2, 65536]; 0 = automatic: 128 for replay, 200 ms of frames for a live camera (at least 64, at most 1 GiB)", REF(pipeline.ring.slot_count)));
   v.push_back(integer("ring.max_frame_width_px", "px", "slot capacity; 0 = the camera's frame size", REF(pipeline.ring.max_frame_width_px)));
   v.push_back(integer("ring.max_frame_height_px", "px", "slot capacity; 0 = the camera's frame size", REF(pipeline.ring.max_frame_height_px)));
   // [output]
@@ -292,7 +292,7 @@ std::vector<Entry> buildEntries() {
   v.push_back(integer("run.realtime_priority", "", "live camera: SCHED_FIFO priority of the analysis thread (acquisition one above), in [0, 98], 0 = normal scheduling; refused without CAP_SYS_NICE (a warning)", REF(pipeline.realtime_priority)));
   v.push_back(integer("run.analysis_threads", "", "threads analysing frames, 0 (automatic: 2 when replaying a recording on two or more CPUs, 1 with a live camera), 1 or 2 (shared as run.analysis_split says; the same results bit for bit); 1 costs less CPU and latency per live frame", REF(pipeline.analysis_threads)));
   {
-    Entry e = entryOf({"run.analysis_split", "string", "", "", "with two analysis threads: frames (each thread segments every other block of up to 16 frames and keeps its own copy of the background; the fastest for replay, adds up to two blocks of latency) or stages (a pixel thread and an analysis thread, one hand-off per frame)"}, true);
+    Entry e = entryOf({"run.analysis_split", "string", "", "", "with two analysis threads: frames (each thread segments every other block of up to 32 frames and keeps its own copy of the background; the fastest for replay, adds up to two blocks of latency) or stages (a pixel thread and an analysis thread, one hand-off per frame)"}, true);
     e.set = [](DaemonConfig& c, const toml::node& n, const std::string& w) {
       const std::string text = readString(n, "run.analysis_split", w);
       try {

@@ -225,6 +225,7 @@ TEST(DaemonConfig, CameraSettingsKeepTheCamerasOwnWhereUnset) {
 
 TEST(DaemonConfig, ChoosesTheShippedSurfaceWhenPresentElseTheAnalyticOne) {
   const fs::path dir = writeTemp("x", "").parent_path() / "data";
+  fs::remove_all(dir);  // left by an earlier run whose process had the same id
   SurfaceConfig def;
   auto none = chooseSurface(def, {dir});
   EXPECT_TRUE(none.file.empty());

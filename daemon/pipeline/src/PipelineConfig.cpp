@@ -65,7 +65,7 @@ AnalysisSplit parseAnalysisSplit(const char* text) {
 }
 
 int PipelineConfig::analysisBlockFrames() const noexcept {
-  constexpr int kBlockFrames = 16;
+  constexpr int kBlockFrames = 32;
   return std::max(1, std::min(kBlockFrames, ring.slot_count / 4));
 }
 
@@ -133,7 +133,7 @@ void PipelineConfig::validate() const {
 
 int autoSlotCount(bool live, double frame_rate_hz, std::size_t slot_bytes, bool* capped) noexcept {
   if (capped) *capped = false;
-  if (!live || !(frame_rate_hz > 0.0)) return kAutoRingMinSlots;
+  if (!live || !(frame_rate_hz > 0.0)) return kAutoRingReplaySlots;
   const double wanted = std::ceil(kLiveRingSeconds * frame_rate_hz);
   const double by_memory = slot_bytes > 0 ? std::floor(static_cast<double>(kAutoRingMaxBytes) / static_cast<double>(slot_bytes))
                                           : 65536.0;

@@ -56,7 +56,7 @@ TEST(PipelineConfig, AnAutomaticRingHoldsTwoHundredMillisecondsOfALiveCamera) {
   EXPECT_FALSE(capped);
   EXPECT_EQ(autoSlotCount(true, 20000.0, standard), 4000);
   EXPECT_EQ(autoSlotCount(true, 100.0, standard), kAutoRingMinSlots);  // 20 frames: the floor
-  EXPECT_EQ(autoSlotCount(false, 10000.0, standard), kAutoRingMinSlots);  // replay never drops
+  EXPECT_EQ(autoSlotCount(false, 10000.0, standard), kAutoRingReplaySlots);  // replay never drops
   // Large frames: the memory bound, and the caller is told.
   EXPECT_EQ(autoSlotCount(true, 10000.0, std::size_t{4} << 20, &capped), 256);
   EXPECT_TRUE(capped);

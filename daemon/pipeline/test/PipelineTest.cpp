@@ -203,7 +203,7 @@ TEST(Pipeline, AnAutomaticRingIsSizedForTheSource) {
             static_cast<std::int32_t>(std::ceil(kLiveRingSeconds * live.settings().frame_rate_hz)));
   DrawnCamera replay(/*live*/ false, 10, 1, 40, 5.0);
   const Pipeline p_replay(c, replay, analytic(), pub);
-  EXPECT_EQ(p_replay.status().queue_capacity, static_cast<std::int32_t>(kAutoRingMinSlots));
+  EXPECT_EQ(p_replay.status().queue_capacity, static_cast<std::int32_t>(kAutoRingReplaySlots));
 }
 
 TEST(Pipeline, AutomaticAnalysisThreadsAreTwoForReplayAndOneForALiveCamera) {

@@ -10,7 +10,7 @@
 // analysis is shared by two threads, as analysis_split says:
 //  - frames (default): two frame workers "pc-frames-0", "pc-frames-1" each read every frame in
 //    order (a queue each from the acquisition thread). Block b of analysisBlockFrames()
-//    consecutive frames (16 by default) belongs to worker b % 2, which segments it whole
+//    consecutive frames (32 by default) belongs to worker b % 2, which segments it whole
 //    (background, Segmenter::segment) into one of four block buffers; on the other worker's
 //    blocks a worker only updates its own copy of the median background (which reads the pixels
 //    of sample frames alone), so both copies are at every frame the background a single thread

@@ -117,7 +117,7 @@ struct MeasurementConfig {
 };
 
 struct RingConfig {
-  /// Preallocated frame slots: in [2, 65536], or 0 = automatic (autoSlotCount): 64 for replay,
+  /// Preallocated frame slots: in [2, 65536], or 0 = automatic (autoSlotCount): 128 for replay,
   /// and for a live camera enough for kLiveRingSeconds of frames at its frame rate.
   int slot_count = 0;
   /// Slot capacity in px; 0 = the camera's ROI (or sensor) size at start.
@@ -131,9 +131,12 @@ struct RingConfig {
 inline constexpr double kLiveRingSeconds = 0.2;
 /// The slots an automatic ring never goes below, and the memory it never goes above.
 inline constexpr int kAutoRingMinSlots = 64;
+/// The automatic ring of a replay source: four blocks of the frame split's 32 frames
+/// (PipelineConfig::analysisBlockFrames); slots of a camera that lends its frames hold no pixels.
+inline constexpr int kAutoRingReplaySlots = 128;
 inline constexpr std::size_t kAutoRingMaxBytes = std::size_t{1} << 30;
 
-/// The automatic slot count: kAutoRingMinSlots for replay (back-pressure: no frame is dropped
+/// The automatic slot count: kAutoRingReplaySlots for replay (back-pressure: no frame is dropped
 /// whatever the ring's depth); for a live source ceil(kLiveRingSeconds * frame_rate_hz) slots,
 /// at least kAutoRingMinSlots and at most what kAutoRingMaxBytes holds at `slot_bytes` per
 /// slot (and 65536). Sets *capped when the memory bound cut it short of kLiveRingSeconds.
@@ -168,8 +171,10 @@ struct PipelineConfig {
   ///    every frame, the analysis thread the rest (one hand-off per frame; lower latency).
   AnalysisSplit analysis_split = AnalysisSplit::frames;
 
-  /// Frames per block of the frame split: 16, or a quarter of the ring's slots if that is fewer
-  /// (at least 1), so that the blocks both threads hold fit the ring.
+  /// Frames per block of the frame split: 32 (the default background sample interval: the
+  /// blocks take the samples in turn; 3-5 % more frames/s than 16, 2026-12-18), or a quarter of
+  /// the ring's slots if that is fewer (at least 1), so that the blocks both threads hold fit
+  /// the ring.
   int analysisBlockFrames() const noexcept;
 
   /// Checks every value that does not need the frame. Throws std::invalid_argument
