@@ -20,9 +20,12 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "parachute/bench/MemoryCamera.hpp"
@@ -254,22 +257,27 @@ int runStandard(const Args& a, const surface::CalibrationSurface& surf) {
   j["streaming_read"] = {{"frames_per_s", stream_fps}, {"bytes_per_s", stream.bytes_per_s}};
   std::fflush(stdout);
 
-  // (a) the OpenCV reference.
-  double ref_fps = 0, ref_cpu_us = 0;
-  if (a.reference) {
-    bench::ReferencePipeline ref(*w.block);
-    const std::int64_t rn = a.reference_frames > 0 ? a.reference_frames : n;
-    const auto rr = ref.run(rn);
-    ref_fps = static_cast<double>(rr.frames) / rr.wall_s;
-    ref_cpu_us = 1e6 * rr.cpu_s / static_cast<double>(rr.frames);
-    std::printf("reference       OpenCV absdiff/threshold/findContours/moments/NN, 1 thread: %.0f frames/s, "
+  // (a) the OpenCV reference, run just before and just after the pipeline: this VM changes speed
+  // from one run to the next by up to ~25 % (docs/performance.md, session 10), so the ratio is
+  // taken against the mean of the two, and both are printed.
+  std::unique_ptr<bench::ReferencePipeline> ref;
+  const std::int64_t rn = a.reference_frames > 0 ? a.reference_frames : n;
+  const auto runReference = [&](const char* label, const char* key) {
+    const auto rr = ref->run(rn);
+    const double fps = static_cast<double>(rr.frames) / rr.wall_s;
+    const double cpu_us = 1e6 * rr.cpu_s / static_cast<double>(rr.frames);
+    std::printf("%s OpenCV absdiff/threshold/findContours/moments/NN, 1 thread: %.0f frames/s, "
                 "%.1f us CPU per frame, %lld cells (threshold %.0f grey)\n",
-                ref_fps, 1e6 * rr.cpu_s / static_cast<double>(rr.frames), static_cast<long long>(rr.cells),
-                rr.threshold_grey);
-    j["reference"] = {{"frames", rr.frames}, {"frames_per_s", ref_fps},
-                      {"cpu_us_per_frame", 1e6 * rr.cpu_s / static_cast<double>(rr.frames)},
-                      {"cells", rr.cells}, {"objects", rr.objects}};
+                label, fps, cpu_us, static_cast<long long>(rr.cells), rr.threshold_grey);
+    j[key] = {{"frames", rr.frames}, {"frames_per_s", fps}, {"cpu_us_per_frame", cpu_us},
+              {"cells", rr.cells}, {"objects", rr.objects}};
     std::fflush(stdout);
+    return std::pair{fps, cpu_us};
+  };
+  double ref_before_fps = 0, ref_after_fps = 0, ref_cpu_us = 0;
+  if (a.reference) {
+    ref = std::make_unique<bench::ReferencePipeline>(*w.block);
+    std::tie(ref_before_fps, ref_cpu_us) = runReference("reference      ", "reference");
   }
 
   // The pipeline at full speed.
@@ -279,6 +287,14 @@ int runStandard(const Args& a, const surface::CalibrationSurface& surf) {
   printRun("pipeline        full daemon pipeline, replay at full speed (LCM + HDF5 sinks):", r);
   std::printf("  note: at full speed the ring is always full (back-pressure), so this latency is queueing time\n");
   j["pipeline"] = runJson(r);
+  double ref_fps = 0;
+  if (a.reference) {
+    const auto [after_fps, after_cpu_us] = runReference("reference again", "reference_after");
+    ref_after_fps = after_fps;
+    // The mean time per frame of the two runs, as a rate; CPU likewise.
+    ref_fps = 2.0 / (1.0 / ref_before_fps + 1.0 / ref_after_fps);
+    ref_cpu_us = 0.5 * (ref_cpu_us + after_cpu_us);
+  }
 
   // The same pipeline with a camera that copies each frame (the driver cost zero-copy removes).
   double copy_fps = 0;
@@ -309,8 +325,10 @@ int runStandard(const Args& a, const surface::CalibrationSurface& surf) {
   }
 
   const double fps = r.framesPerS();
-  std::printf("ratios          pipeline / reference = %.1f x; pipeline / streaming read = %.3f\n",
-              ref_fps > 0 ? fps / ref_fps : 0.0, fps / stream_fps);
+  std::printf("ratios          pipeline / reference = %.1f x (reference before the pipeline %.1f x, after it %.1f x); "
+              "pipeline / streaming read = %.3f\n",
+              ref_fps > 0 ? fps / ref_fps : 0.0, ref_before_fps > 0 ? fps / ref_before_fps : 0.0,
+              ref_after_fps > 0 ? fps / ref_after_fps : 0.0, fps / stream_fps);
   if (ref_cpu_us > 0) {
     std::printf("CPU ratios      reference CPU per frame / pipeline CPU per frame = %.2f (all threads), %.2f (busiest "
                 "analysis thread alone)\n",
@@ -326,6 +344,8 @@ int runStandard(const Args& a, const surface::CalibrationSurface& surf) {
     j["ratio_other_camera_vs_reference"] = copy_fps / ref_fps;
   }
   j["ratio_vs_reference"] = ref_fps > 0 ? fps / ref_fps : 0.0;
+  j["ratio_vs_reference_before"] = ref_before_fps > 0 ? fps / ref_before_fps : 0.0;
+  j["ratio_vs_reference_after"] = ref_after_fps > 0 ? fps / ref_after_fps : 0.0;
   j["ratio_vs_streaming_read"] = fps / stream_fps;
   writeJson(a.json_path, j);
   return r.sink_losses == 0 && r.sink_failures.empty() ? 0 : 1;
