@@ -211,28 +211,44 @@ MedianBackground::MedianBackground(const BackgroundConfig& config, int width_px,
   noise_scratch_.assign(4096, 0);  // the noise grid: at most 4096 samples
 }
 
-void MedianBackground::recomputeRows(int row_begin, int row_end) noexcept {
-  const int n = samples_;
+void MedianBackground::recomputeRows(const std::uint16_t* history, int n, std::uint16_t* out, int row_begin,
+                                     int row_end) noexcept {
   const auto& net = networks_[static_cast<std::size_t>(n)];
   const auto plane = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
   if (n == kFixedSamples) {
     for (int y = row_begin; y < row_end; ++y) {
       const std::size_t row = static_cast<std::size_t>(y) * width_;
-      medianRow15Best(history_.data() + row, plane, median_.data() + row, width_);
+      medianRow15Best(history + row, plane, out + row, width_);
     }
     return;
   }
   for (int y = row_begin; y < row_end; ++y) {
     for (int s = 0; s < n; ++s) {
       std::memcpy(scratch_.data() + static_cast<std::size_t>(s) * width_,
-                  history_.data() + plane * s + static_cast<std::size_t>(y) * width_,
+                  history + plane * s + static_cast<std::size_t>(y) * width_,
                   sizeof(std::uint16_t) * static_cast<std::size_t>(width_));
     }
     applyNetwork(scratch_.data(), width_, net.data(), net.size() / 2);
-    std::memcpy(median_.data() + static_cast<std::size_t>(y) * width_,
-                scratch_.data() + static_cast<std::size_t>(n / 2) * width_,
+    std::memcpy(out + static_cast<std::size_t>(y) * width_, scratch_.data() + static_cast<std::size_t>(n / 2) * width_,
                 sizeof(std::uint16_t) * static_cast<std::size_t>(width_));
   }
+}
+
+std::pair<int, int> MedianBackground::nextScheduledRows() noexcept {
+  if (next_row_ >= row_end_ || cycle_step_ >= interval_) return {next_row_, next_row_};
+  ++cycle_step_;  // the rows of this step: the cycle's rows spread evenly over its frames
+  const int rows = row_end_ - row_begin_;
+  const int end = row_begin_ + static_cast<int>((static_cast<long>(rows) * cycle_step_ + interval_ - 1) / interval_);
+  const int from = next_row_;
+  next_row_ = std::min(end, row_end_);
+  return {from, next_row_};
+}
+
+void MedianBackground::copyRows(const std::uint16_t* from, int row_begin, int row_end) noexcept {
+  if (row_end <= row_begin) return;
+  const std::size_t first = static_cast<std::size_t>(row_begin) * static_cast<std::size_t>(width_);
+  std::memcpy(median_.data() + first, from + first,
+              sizeof(std::uint16_t) * static_cast<std::size_t>(row_end - row_begin) * static_cast<std::size_t>(width_));
 }
 
 void MedianBackground::estimateNoise(const ImageView16& frame) noexcept {
@@ -287,8 +303,9 @@ void MedianBackground::estimateNoise(const ImageView16& frame) noexcept {
   noise_sigma_ = std::max(1.4826 * static_cast<double>(mad), 0.5);
 }
 
-bool MedianBackground::update(const ImageView16& frame) noexcept {
+bool MedianBackground::update(const ImageView16& frame, bool owns_frame) noexcept {
   if (frame.width != width_ || frame.height != height_ || frame.pixels == nullptr) return false;
+  if (shared_ != nullptr) return updateShared(frame, owns_frame);
   ++frames_since_sample_;
   if (frames_since_sample_ == 0 || frames_since_sample_ >= interval_) {
     frames_since_sample_ = 0;
@@ -308,14 +325,107 @@ bool MedianBackground::update(const ImageView16& frame) noexcept {
     next_row_ = row_begin_;  // start a new recompute cycle, spread evenly over the interval
     cycle_step_ = 0;
   }
-  if (next_row_ < row_end_ && cycle_step_ < interval_) {
-    ++cycle_step_;
-    const int rows = row_end_ - row_begin_;
-    const int end = row_begin_ + static_cast<int>((static_cast<long>(rows) * cycle_step_ + interval_ - 1) / interval_);
-    recomputeRows(next_row_, std::min(end, row_end_));
-    next_row_ = std::min(end, row_end_);
-  }
+  const auto [from, to] = nextScheduledRows();
+  recomputeRows(from, to);
   return true;
+}
+
+// The serial update() above, step for step, with the recompute replaced by copies from the
+// cycle's shared image (SharedMedianCycles).
+bool MedianBackground::updateShared(const ImageView16& frame, bool owns_frame) noexcept {
+  SharedMedianCycles& s = *shared_;
+  const int frames_since = frames_since_sample_ + 1;
+  if (frames_since == 0 || frames_since >= interval_) {
+    const std::int64_t c = cycle_ + 1;
+    SharedMedianCycles::Cycle& cycle = s.cycles_[static_cast<std::size_t>(c % SharedMedianCycles::kImages)];
+    std::uint16_t* image = s.images_[static_cast<std::size_t>(c % SharedMedianCycles::kImages)].data();
+    if (owns_frame) {
+      const bool free = s.waitUntil([&] {
+        if (s.published_.load() < c - 1) return false;
+        for (int k = 0; k < s.copies_; ++k)
+          if (k != copy_ && s.copy_cycles_[static_cast<std::size_t>(k)].load() < c - SharedMedianCycles::kImages + 1)
+            return false;
+        return true;
+      });
+      if (!free) return false;
+      if (samples_ > 0) estimateNoise(frame);  // against this copy's image: the previous cycle's median
+      const auto plane = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
+      std::uint16_t* dst = s.history_.data() + plane * static_cast<std::size_t>(s.next_plane_);
+      for (int y = row_begin_; y < row_end_; ++y)
+        std::memcpy(dst + static_cast<std::size_t>(y) * width_, frame.row(y), sizeof(std::uint16_t) * width_);
+      s.next_plane_ = (s.next_plane_ + 1) % capacity_;
+      cycle.full = samples_ < capacity_;
+      cycle.samples = cycle.full ? samples_ + 1 : capacity_;
+      cycle.noise_sigma = noise_sigma_;
+      recomputeRows(s.history_.data(), cycle.samples, image, row_begin_, row_end_);
+      s.published_.store(c);
+      s.announce();
+    } else {
+      if (!s.waitUntil([&] { return s.published_.load() >= c; })) return false;
+      noise_sigma_ = cycle.noise_sigma;
+    }
+    frames_since_sample_ = 0;
+    samples_ = cycle.samples;
+    cycle_ = c;
+    cycle_image_ = image;
+    const bool full = cycle.full;
+    s.copy_cycles_[static_cast<std::size_t>(copy_)].store(c);
+    s.announce();
+    if (full) {  // warm-up: the median of the samples so far, at once
+      copyRows(image, row_begin_, row_end_);
+      next_row_ = row_end_;
+      cycle_step_ = interval_;
+      return true;
+    }
+    next_row_ = row_begin_;
+    cycle_step_ = 0;
+  } else {
+    frames_since_sample_ = frames_since;
+  }
+  const auto [from, to] = nextScheduledRows();
+  copyRows(cycle_image_, from, to);
+  return true;
+}
+
+SharedMedianCycles::SharedMedianCycles(const BackgroundConfig& config, int width_px, int height_px, int copies)
+    : config_(config), width_(width_px), height_(height_px), copies_(copies) {
+  // The same checks as a private background's (it is built from this configuration).
+  const MedianBackground check(config, width_px, height_px);
+  if (copies < 1) throw std::invalid_argument("SharedMedianCycles: copies = " + std::to_string(copies) + ": must be >= 1");
+  const auto plane = static_cast<std::size_t>(width_px) * static_cast<std::size_t>(height_px);
+  history_.assign(plane * static_cast<std::size_t>(config.history_frames), 0);
+  for (auto& image : images_) image.assign(plane, 0);
+  copy_cycles_ = std::make_unique<std::atomic<std::int64_t>[]>(static_cast<std::size_t>(copies));
+  for (int k = 0; k < copies; ++k) copy_cycles_[static_cast<std::size_t>(k)].store(-1);
+}
+
+void SharedMedianCycles::abandon() noexcept {
+  abandoned_.store(true);
+  announce();
+}
+
+void SharedMedianCycles::announce() noexcept {
+  { std::lock_guard lock(mutex_); }  // a waiter is either before its check or asleep
+  changed_.notify_all();
+}
+
+template <class Ready>
+bool SharedMedianCycles::waitUntil(Ready ready) noexcept {
+  if (ready()) return true;
+  std::unique_lock lock(mutex_);
+  changed_.wait(lock, [&] { return abandoned_.load() || ready(); });
+  return !abandoned_.load();
+}
+
+MedianBackground::MedianBackground(SharedMedianCycles& shared, int copy)
+    : MedianBackground(shared.config_, shared.width_, shared.height_) {
+  if (copy < 0 || copy >= shared.copies_)
+    throw std::invalid_argument("MedianBackground: copy " + std::to_string(copy) + " of a background shared by " +
+                                std::to_string(shared.copies_));
+  shared_ = &shared;
+  copy_ = copy;
+  history_.clear();  // the shared one is used
+  history_.shrink_to_fit();
 }
 
 void MedianBackground::setRowRange(int row_begin, int row_end) noexcept {
@@ -325,7 +435,7 @@ void MedianBackground::setRowRange(int row_begin, int row_end) noexcept {
 }
 
 void MedianBackground::setImage(const ImageView16& background) noexcept {
-  if (background.width != width_ || background.height != height_) return;
+  if (background.width != width_ || background.height != height_ || shared_ != nullptr) return;
   const auto plane = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
   for (int s = 0; s < capacity_; ++s)
     for (int y = 0; y < height_; ++y)

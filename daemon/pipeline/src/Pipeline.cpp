@@ -92,7 +92,10 @@ struct Pipeline::Impl final : TrackSink {
         frame_height(height),
         ring(cfg.ring.slot_count, std::max(width, cfg.ring.max_frame_width_px),
              std::max(height, cfg.ring.max_frame_height_px), !cam.info().lends_every_frame),
-        primary(cfg, width, height),
+        shared_background(cfg.analysis_threads > 1 && cfg.analysis_split == AnalysisSplit::frames
+                              ? std::make_unique<SharedMedianCycles>(cfg.background, width, height, 2)
+                              : nullptr),
+        primary(cfg, width, height, shared_background.get(), 0),
         background(primary.background),
         segmenter(primary.segmenter),
         aggregator(cfg.measurement, surf,
@@ -103,7 +106,7 @@ struct Pipeline::Impl final : TrackSink {
     const bool split = cfg.analysis_threads > 1;
     int n = 1;  // one thread segments with the segmenter's own hand-off (Segmenter::segment)
     if (split && cfg.analysis_split == AnalysisSplit::frames) {
-      secondary.emplace(cfg, width, height);
+      secondary.emplace(cfg, width, height, shared_background.get(), 1);
       block_frames = cfg.analysisBlockFrames();
       blocks = std::make_unique<Block[]>(kBlocks);
       const std::size_t objects = static_cast<std::size_t>(block_frames) * static_cast<std::size_t>(cfg.segmentation.max_objects);
@@ -153,8 +156,8 @@ struct Pipeline::Impl final : TrackSink {
   // The background and segmenter of one thread that segments frames, and the geometry it
   // detected on its first frame with a ready background.
   struct Analyser {
-    Analyser(const PipelineConfig& cfg, int width, int height)
-        : background(cfg.background, width, height),
+    Analyser(const PipelineConfig& cfg, int width, int height, SharedMedianCycles* shared, int copy)
+        : background(shared != nullptr ? MedianBackground(*shared, copy) : MedianBackground(cfg.background, width, height)),
           segmenter(cfg.segmentation, cfg.geometry.pixel_size_um, cfg.geometry.channel_size_um,
                     std::max(width, cfg.ring.max_frame_width_px), std::max(height, cfg.ring.max_frame_height_px)) {}
     MedianBackground background;
@@ -163,6 +166,8 @@ struct Pipeline::Impl final : TrackSink {
     ChannelGeometry detected;  // written before the hand-off (or block) that says so
     std::vector<std::string> detected_warnings;
   };
+  // The frame split's two backgrounds share their history and their median computation.
+  std::unique_ptr<SharedMedianCycles> shared_background;
   Analyser primary;                 // the pixel thread's, the analysis thread's, frame worker 0's
   std::optional<Analyser> secondary;  // frame worker 1's (frame split only)
   MedianBackground& background;     // primary's
@@ -468,8 +473,10 @@ struct Pipeline::Impl final : TrackSink {
 
   // The background takes the frame; on the first frame with a ready background the geometry is
   // detected (job.geometry_now). False while the background is not ready (nothing to segment).
-  bool updateBackground(Analyser& a, const ImageView16& frame, bool& geometry_now) {
-    a.background.update(frame);
+  // `owns`: this thread segments the frame (the frame split; always true otherwise).
+  bool updateBackground(Analyser& a, const ImageView16& frame, bool& geometry_now, bool owns = true) {
+    if (!a.background.update(frame, owns))  // sizes are checked before: only a shared copy fails
+      throw std::runtime_error("the other frame worker stopped");
     if (!a.background.ready()) return false;
     if (!a.geometry_ready) {
       detectGeometry(a);
@@ -622,7 +629,7 @@ struct Pipeline::Impl final : TrackSink {
         if (fits && !failed) {
           try {
             f.kind = Work::Kind::not_ready;
-            if (updateBackground(a, frame, f.geometry_now)) {
+            if (updateBackground(a, frame, f.geometry_now, /*owns=*/true)) {
               const auto objects = a.segmenter.segment(frame, a.background.image(),
                                                        a.segmenter.thresholdFor(a.background.noiseSigma()));
               const std::size_t n = std::min<std::size_t>(objects.size(), static_cast<std::size_t>(max_objects));
@@ -634,6 +641,7 @@ struct Pipeline::Impl final : TrackSink {
           } catch (...) {  // set-up work (geometry) on the first ready frame
             failWith(std::current_exception());
             failed = true;
+            shared_background->abandon();  // the other worker must not wait for this one
             f.kind = Work::Kind::failed;
           }
         }
@@ -647,10 +655,11 @@ struct Pipeline::Impl final : TrackSink {
       } else if (fits && !failed) {
         try {
           bool ignored = false;
-          updateBackground(a, frame, ignored);
+          updateBackground(a, frame, ignored, /*owns=*/false);
         } catch (...) {
           failWith(std::current_exception());
           failed = true;
+          shared_background->abandon();
         }
       }
       doneWithSlot(index);

@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include "TestScenes.hpp"
 
@@ -121,6 +123,77 @@ TEST(MedianBackground, TheImageIsTheExactMedianOfTheLastSamples) {
     }
     EXPECT_EQ(compared, 7) << "m " << m;
   }
+}
+
+// Shared copies (the frame split): each copy, offered every frame in order and owning every
+// other block of frames, has at every frame the image and noise sigma of one private background
+// given the same frames: during the warm-up, in full cycles, after the band shrinks (geometry
+// detection), across frames of another size (which shift the sample phase against the blocks),
+// and for blocks aligned with the sample interval or not.
+TEST(MedianBackground, SharedCopiesEqualAPrivateBackgroundAtEveryFrame) {
+  constexpr int kWidth = 96, kHeight = 12;
+  const cv::Mat scene = test::channelBackground(kWidth, kHeight, 3, 9, 40);
+  for (const int interval : {1, 4, 5}) {
+    for (const int block : {1, 4, 7}) {
+      BackgroundConfig c;
+      c.history_frames = 5;
+      c.sample_interval_frames = interval;
+      c.min_samples = 2;
+      MedianBackground serial(c, kWidth, kHeight);
+      SharedMedianCycles shared(c, kWidth, kHeight, 2);
+      MedianBackground copy0(shared, 0), copy1(shared, 1);
+      std::mt19937 rng(static_cast<unsigned>(17 * interval + block));
+      const cv::Mat odd(kHeight + 1, kWidth, CV_16U, cv::Scalar(0));
+      for (int f = 0; f < 160; ++f) {
+        const bool wrong_size = f % 23 == 11;
+        cv::Mat frame = scene.clone();
+        test::addNoise(frame, 40.0 + f, rng);  // the noise changes: sigma differs from sample to sample
+        const ImageView16 v = wrong_size ? view(odd) : view(frame);
+        const bool owner0 = (f / block) % 2 == 0;
+        // One thread: the owner first (it computes the cycle the other copy waits for).
+        const bool s = serial.update(v);
+        const bool a = owner0 ? copy0.update(v, true) : copy1.update(v, true);
+        const bool b = owner0 ? copy1.update(v, false) : copy0.update(v, false);
+        ASSERT_EQ(a, s) << "frame " << f;
+        ASSERT_EQ(b, s) << "frame " << f;
+        if (f == 40) {  // the band shrinks, as at geometry detection
+          serial.setRowRange(2, 10);
+          copy0.setRowRange(2, 10);
+          copy1.setRowRange(2, 10);
+        }
+        for (const MedianBackground* m : {&copy0, &copy1}) {
+          ASSERT_EQ(m->ready(), serial.ready()) << "frame " << f;
+          ASSERT_EQ(m->samples(), serial.samples()) << "frame " << f;
+          ASSERT_EQ(m->noiseSigma(), serial.noiseSigma()) << "frame " << f;
+          for (int y = 0; y < kHeight; ++y)
+            for (int x = 0; x < kWidth; ++x)
+              ASSERT_EQ(m->image().row(y)[x], serial.image().row(y)[x])
+                  << "interval " << interval << " block " << block << " frame " << f << " at " << x << ", " << y;
+        }
+      }
+      EXPECT_TRUE(serial.ready());
+      EXPECT_GT(serial.noiseSigma(), 0.0);
+    }
+  }
+}
+
+// A copy waiting for another copy's sample is released by abandon(): its update fails and
+// changes nothing.
+TEST(MedianBackground, AbandonReleasesACopyWaitingForAnother) {
+  BackgroundConfig c;
+  c.history_frames = 3;
+  c.sample_interval_frames = 2;
+  c.min_samples = 1;
+  SharedMedianCycles shared(c, 32, 4, 2);
+  MedianBackground copy1(shared, 1);
+  const cv::Mat frame(4, 32, CV_16U, cv::Scalar(1000));
+  std::thread waiter([&] { EXPECT_FALSE(copy1.update(view(frame), false)); });  // copy 0 owns it, never comes
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  shared.abandon();
+  waiter.join();
+  EXPECT_TRUE(shared.abandoned());
+  EXPECT_EQ(copy1.samples(), 0);
+  EXPECT_FALSE(copy1.update(view(frame), false));
 }
 
 }  // namespace
