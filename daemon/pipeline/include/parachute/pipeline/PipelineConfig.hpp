@@ -158,7 +158,7 @@ struct PipelineConfig {
   /// segmentation, tracking and measurement. 2: two threads share that work as analysis_split
   /// says; the same results bit for bit. 0 (default): automatic, resolved by the
   /// Pipeline from the camera: 2 for a replay source when the process may use at least two CPUs
-  /// (full-speed replay gains ~40 % with the frame split at 2048 x 48 on the 2-core VM), otherwise
+  /// (full-speed replay runs 1.6-1.75x as fast with the frame split at 2048 x 48 on the 2-core VM), otherwise
   /// 1, and 1 for a live camera (less CPU and latency per frame; docs/performance.md).
   int analysis_threads = 0;
   /// With two analysis threads, how they share the work (the results are the same bit for bit):
