@@ -13,8 +13,20 @@ namespace {
 
 namespace fs = std::filesystem;
 
+fs::path tempDir() { return fs::temp_directory_path() / ("parachute-config-" + std::to_string(::getpid())); }
+
+// Removes this process's temporary directory when its tests end (each CTest test is a process).
+class TempDirCleanup final : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(tempDir(), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kTempDirCleanup = ::testing::AddGlobalTestEnvironment(new TempDirCleanup);
+
 fs::path writeTemp(const std::string& name, const std::string& text) {
-  const fs::path dir = fs::temp_directory_path() / ("parachute-config-" + std::to_string(::getpid()));
+  const fs::path dir = tempDir();
   fs::create_directories(dir);
   const fs::path p = dir / name;
   std::ofstream(p) << text;

@@ -36,6 +36,16 @@ fs::path tempDir() {
   return dir;
 }
 
+// Removes this process's temporary directory when its tests end (each CTest test is a process).
+class TempDirCleanup final : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(fs::temp_directory_path() / ("parachuted-test-" + std::to_string(::getpid())), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kTempDirCleanup = ::testing::AddGlobalTestEnvironment(new TempDirCleanup);
+
 std::string slurp(const fs::path& p) {
   std::ifstream in(p);
   std::stringstream ss;
