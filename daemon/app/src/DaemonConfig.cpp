@@ -259,7 +259,7 @@ std::vector<Entry> buildEntries() {
   v.push_back(boolean("measurement.publish_trajectory", "publish each measured cell's trajectory points", REF(pipeline.measurement.publish_trajectory)));
   v.push_back(boolean("measurement.shape_correction", "correct Ta, eps and area for the pixel grid and optics (0.325 um/px model; docs/accuracy.md)", REF(pipeline.measurement.shape_correction)));
   // [ring]
-  v.push_back(integer("ring.slot_count", "frames", "preallocated frame slots, in [2, 65536]; 0 = automatic: 128 for replay, 200 ms of frames for a live camera (at least 64, at most 1 GiB)", REF(pipeline.ring.slot_count)));
+  v.push_back(integer("ring.slot_count", "frames", "preallocated frame slots, in [2, 65536]; 0 = automatic: 128 for replay (fewer for frames over 2 MB: 256 MB of slots, at least 8), 200 ms of frames for a live camera (at least 64, at most 1 GiB)", REF(pipeline.ring.slot_count)));
   v.push_back(integer("ring.max_frame_width_px", "px", "slot capacity; 0 = the camera's frame size", REF(pipeline.ring.max_frame_width_px)));
   v.push_back(integer("ring.max_frame_height_px", "px", "slot capacity; 0 = the camera's frame size", REF(pipeline.ring.max_frame_height_px)));
   // [output]

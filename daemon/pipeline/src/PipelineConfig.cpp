@@ -133,7 +133,11 @@ void PipelineConfig::validate() const {
 
 int autoSlotCount(bool live, double frame_rate_hz, std::size_t slot_bytes, bool* capped) noexcept {
   if (capped) *capped = false;
-  if (!live || !(frame_rate_hz > 0.0)) return kAutoRingReplaySlots;
+  if (!live || !(frame_rate_hz > 0.0)) {
+    if (slot_bytes == 0) return kAutoRingReplaySlots;
+    const std::size_t by_memory = kAutoRingReplayBytes / slot_bytes;
+    return static_cast<int>(std::clamp<std::size_t>(by_memory, kAutoRingReplayMinSlots, kAutoRingReplaySlots));
+  }
   const double wanted = std::ceil(kLiveRingSeconds * frame_rate_hz);
   const double by_memory = slot_bytes > 0 ? std::floor(static_cast<double>(kAutoRingMaxBytes) / static_cast<double>(slot_bytes))
                                           : 65536.0;

@@ -57,6 +57,10 @@ TEST(PipelineConfig, AnAutomaticRingHoldsTwoHundredMillisecondsOfALiveCamera) {
   EXPECT_EQ(autoSlotCount(true, 20000.0, standard), 4000);
   EXPECT_EQ(autoSlotCount(true, 100.0, standard), kAutoRingMinSlots);  // 20 frames: the floor
   EXPECT_EQ(autoSlotCount(false, 10000.0, standard), kAutoRingReplaySlots);  // replay never drops
+  EXPECT_EQ(autoSlotCount(false, 0.0, 0), kAutoRingReplaySlots);  // lent frames: slots hold no pixels
+  // Replay of large frames: 256 MB of slots at most (2048 x 2048 x 2 bytes: 32), at least 8.
+  EXPECT_EQ(autoSlotCount(false, 0.0, std::size_t{2048} * 2048 * 2), 32);
+  EXPECT_EQ(autoSlotCount(false, 0.0, std::size_t{1} << 30), kAutoRingReplayMinSlots);
   // Large frames: the memory bound, and the caller is told.
   EXPECT_EQ(autoSlotCount(true, 10000.0, std::size_t{4} << 20, &capped), 256);
   EXPECT_TRUE(capped);

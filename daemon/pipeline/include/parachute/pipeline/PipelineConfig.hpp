@@ -117,7 +117,8 @@ struct MeasurementConfig {
 };
 
 struct RingConfig {
-  /// Preallocated frame slots: in [2, 65536], or 0 = automatic (autoSlotCount): 128 for replay,
+  /// Preallocated frame slots: in [2, 65536], or 0 = automatic (autoSlotCount): 128 for replay
+  /// (fewer for frames over 2 MB: 256 MB of slots, at least 8),
   /// and for a live camera enough for kLiveRingSeconds of frames at its frame rate.
   int slot_count = 0;
   /// Slot capacity in px; 0 = the camera's ROI (or sensor) size at start.
@@ -133,11 +134,15 @@ inline constexpr double kLiveRingSeconds = 0.2;
 inline constexpr int kAutoRingMinSlots = 64;
 /// The automatic ring of a replay source: four blocks of the frame split's 32 frames
 /// (PipelineConfig::analysisBlockFrames); slots of a camera that lends its frames hold no pixels.
+/// For large frames, fewer: what kAutoRingReplayBytes holds, at least kAutoRingReplayMinSlots
+/// (replay waits for a free slot, so depth costs only speed).
 inline constexpr int kAutoRingReplaySlots = 128;
+inline constexpr int kAutoRingReplayMinSlots = 8;
+inline constexpr std::size_t kAutoRingReplayBytes = std::size_t{256} << 20;
 inline constexpr std::size_t kAutoRingMaxBytes = std::size_t{1} << 30;
 
-/// The automatic slot count: kAutoRingReplaySlots for replay (back-pressure: no frame is dropped
-/// whatever the ring's depth); for a live source ceil(kLiveRingSeconds * frame_rate_hz) slots,
+/// The automatic slot count: kAutoRingReplaySlots for replay, fewer where their slots would need
+/// more than kAutoRingReplayBytes (back-pressure: no frame is dropped whatever the ring's depth); for a live source ceil(kLiveRingSeconds * frame_rate_hz) slots,
 /// at least kAutoRingMinSlots and at most what kAutoRingMaxBytes holds at `slot_bytes` per
 /// slot (and 65536). Sets *capped when the memory bound cut it short of kLiveRingSeconds.
 int autoSlotCount(bool live, double frame_rate_hz, std::size_t slot_bytes, bool* capped = nullptr) noexcept;
