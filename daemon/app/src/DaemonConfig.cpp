@@ -292,7 +292,7 @@ std::vector<Entry> buildEntries() {
   v.push_back(integer("run.realtime_priority", "", "live camera: SCHED_FIFO priority of the analysis thread (acquisition one above), in [0, 98], 0 = normal scheduling; refused without CAP_SYS_NICE (a warning)", REF(pipeline.realtime_priority)));
   v.push_back(integer("run.analysis_threads", "", "threads analysing frames, 0 (automatic: 2 when replaying a recording on two or more CPUs, 1 with a live camera), 1 or 2 (shared as run.analysis_split says; the same results bit for bit); 1 costs less CPU and latency per live frame", REF(pipeline.analysis_threads)));
   {
-    Entry e = entryOf({"run.analysis_split", "string", "", "", "with two analysis threads: frames (each thread segments every other block of up to 32 frames and keeps its own copy of the background; the fastest for replay, adds up to two blocks of latency) or stages (a pixel thread and an analysis thread, one hand-off per frame)"}, true);
+    Entry e = entryOf({"run.analysis_split", "string", "", "", "with two analysis threads: frames (each thread segments every other block of up to 32 frames, the two sharing one background; the fastest for replay, adds up to two blocks of latency) or stages (a pixel thread and an analysis thread, one hand-off per frame)"}, true);
     e.set = [](DaemonConfig& c, const toml::node& n, const std::string& w) {
       const std::string text = readString(n, "run.analysis_split", w);
       try {

@@ -185,22 +185,40 @@ void medianRow15Best(const std::uint16_t* first, std::size_t plane, std::uint16_
 #undef PARACHUTE_LANES_MAX
 #undef PARACHUTE_LANES_MIN
 
+// The checks every background (private, shared, or a copy of a shared one) makes on set-up.
+void checkBackground(const BackgroundConfig& config, int width_px, int height_px) {
+  if (width_px <= 0 || height_px <= 0)
+    throw std::invalid_argument("background frame size " + std::to_string(width_px) + "x" +
+                                std::to_string(height_px) + ": must be > 0");
+  const int m = config.history_frames;
+  if (m < 1 || m > 255 || config.sample_interval_frames < 1 || config.min_samples < 1 || config.min_samples > m)
+    throw std::invalid_argument("background.history_frames = " + std::to_string(m) +
+                                ": history configuration out of range (validate the config first)");
+}
+
 }  // namespace
 
 MedianBackground::MedianBackground(const BackgroundConfig& config, int width_px, int height_px)
+    : MedianBackground(config, width_px, height_px, nullptr, 0) {}
+
+MedianBackground::MedianBackground(SharedMedianCycles& shared, int copy)
+    : MedianBackground(shared.config_, shared.width_, shared.height_, &shared, copy) {}
+
+MedianBackground::MedianBackground(const BackgroundConfig& config, int width_px, int height_px,
+                                   SharedMedianCycles* shared, int copy)
     : width_(width_px),
       height_(height_px),
       capacity_(config.history_frames),
       interval_(config.sample_interval_frames),
-      min_samples_(config.min_samples) {
-  if (width_px <= 0 || height_px <= 0)
-    throw std::invalid_argument("background frame size " + std::to_string(width_px) + "x" +
-                                std::to_string(height_px) + ": must be > 0");
-  if (capacity_ < 1 || capacity_ > 255 || interval_ < 1 || min_samples_ < 1 || min_samples_ > capacity_)
-    throw std::invalid_argument("background.history_frames = " + std::to_string(capacity_) +
-                                ": history configuration out of range (validate the config first)");
+      min_samples_(config.min_samples),
+      shared_(shared),
+      copy_(copy) {
+  checkBackground(config, width_px, height_px);
+  if (shared != nullptr && (copy < 0 || copy >= shared->copies_))
+    throw std::invalid_argument("MedianBackground: copy " + std::to_string(copy) + " of a background shared by " +
+                                std::to_string(shared->copies_));
   const auto plane = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
-  history_.assign(plane * static_cast<std::size_t>(capacity_), 0);
+  if (shared == nullptr) history_.assign(plane * static_cast<std::size_t>(capacity_), 0);
   median_.assign(plane, 0);
   scratch_.assign(static_cast<std::size_t>(width_) * static_cast<std::size_t>(capacity_), 0);
   networks_.resize(static_cast<std::size_t>(capacity_) + 1);
@@ -309,25 +327,31 @@ bool MedianBackground::update(const ImageView16& frame, bool owns_frame) noexcep
   ++frames_since_sample_;
   if (frames_since_sample_ == 0 || frames_since_sample_ >= interval_) {
     frames_since_sample_ = 0;
-    if (samples_ > 0) estimateNoise(frame);
-    const auto plane = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
-    std::uint16_t* dst = history_.data() + plane * static_cast<std::size_t>(next_plane_);
-    for (int y = row_begin_; y < row_end_; ++y)
-      std::memcpy(dst + static_cast<std::size_t>(y) * width_, frame.row(y), sizeof(std::uint16_t) * width_);
-    next_plane_ = (next_plane_ + 1) % capacity_;
-    if (samples_ < capacity_) {
+    const bool warm_up = takeSample(frame, history_.data(), next_plane_);
+    if (warm_up) {
       ++samples_;
-      recomputeRows(row_begin_, row_end_);  // warm-up: the median of the samples so far, at once
-      next_row_ = row_end_;
-      cycle_step_ = interval_;
-      return true;
+      recomputeRows(row_begin_, row_end_);  // the median of the samples so far, at once
     }
-    next_row_ = row_begin_;  // start a new recompute cycle, spread evenly over the interval
-    cycle_step_ = 0;
+    beginCycle(warm_up);
   }
   const auto [from, to] = nextScheduledRows();
   recomputeRows(from, to);
   return true;
+}
+
+bool MedianBackground::takeSample(const ImageView16& frame, std::uint16_t* history, int& next_plane) noexcept {
+  if (samples_ > 0) estimateNoise(frame);
+  const auto plane = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
+  std::uint16_t* dst = history + plane * static_cast<std::size_t>(next_plane);
+  for (int y = row_begin_; y < row_end_; ++y)
+    std::memcpy(dst + static_cast<std::size_t>(y) * width_, frame.row(y), sizeof(std::uint16_t) * width_);
+  next_plane = (next_plane + 1) % capacity_;
+  return samples_ < capacity_;
+}
+
+void MedianBackground::beginCycle(bool warm_up) noexcept {
+  next_row_ = warm_up ? row_end_ : row_begin_;  // a new cycle is spread evenly over the interval
+  cycle_step_ = warm_up ? interval_ : 0;
 }
 
 // The serial update() above, step for step, with the recompute replaced by copies from the
@@ -348,13 +372,8 @@ bool MedianBackground::updateShared(const ImageView16& frame, bool owns_frame) n
         return true;
       });
       if (!free) return false;
-      if (samples_ > 0) estimateNoise(frame);  // against this copy's image: the previous cycle's median
-      const auto plane = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
-      std::uint16_t* dst = s.history_.data() + plane * static_cast<std::size_t>(s.next_plane_);
-      for (int y = row_begin_; y < row_end_; ++y)
-        std::memcpy(dst + static_cast<std::size_t>(y) * width_, frame.row(y), sizeof(std::uint16_t) * width_);
-      s.next_plane_ = (s.next_plane_ + 1) % capacity_;
-      cycle.full = samples_ < capacity_;
+      // The noise against this copy's image, which holds the previous cycle's median in full.
+      cycle.full = takeSample(frame, s.history_.data(), s.next_plane_);
       cycle.samples = cycle.full ? samples_ + 1 : capacity_;
       cycle.noise_sigma = noise_sigma_;
       recomputeRows(s.history_.data(), cycle.samples, image, row_begin_, row_end_);
@@ -371,14 +390,8 @@ bool MedianBackground::updateShared(const ImageView16& frame, bool owns_frame) n
     const bool full = cycle.full;
     s.copy_cycles_[static_cast<std::size_t>(copy_)].store(c);
     s.announce();
-    if (full) {  // warm-up: the median of the samples so far, at once
-      copyRows(image, row_begin_, row_end_);
-      next_row_ = row_end_;
-      cycle_step_ = interval_;
-      return true;
-    }
-    next_row_ = row_begin_;
-    cycle_step_ = 0;
+    if (full) copyRows(image, row_begin_, row_end_);  // warm-up: the median of the samples so far
+    beginCycle(full);
   } else {
     frames_since_sample_ = frames_since;
   }
@@ -389,8 +402,7 @@ bool MedianBackground::updateShared(const ImageView16& frame, bool owns_frame) n
 
 SharedMedianCycles::SharedMedianCycles(const BackgroundConfig& config, int width_px, int height_px, int copies)
     : config_(config), width_(width_px), height_(height_px), copies_(copies) {
-  // The same checks as a private background's (it is built from this configuration).
-  const MedianBackground check(config, width_px, height_px);
+  checkBackground(config, width_px, height_px);
   if (copies < 1) throw std::invalid_argument("SharedMedianCycles: copies = " + std::to_string(copies) + ": must be >= 1");
   const auto plane = static_cast<std::size_t>(width_px) * static_cast<std::size_t>(height_px);
   history_.assign(plane * static_cast<std::size_t>(config.history_frames), 0);
@@ -415,17 +427,6 @@ bool SharedMedianCycles::waitUntil(Ready ready) noexcept {
   std::unique_lock lock(mutex_);
   changed_.wait(lock, [&] { return abandoned_.load() || ready(); });
   return !abandoned_.load();
-}
-
-MedianBackground::MedianBackground(SharedMedianCycles& shared, int copy)
-    : MedianBackground(shared.config_, shared.width_, shared.height_) {
-  if (copy < 0 || copy >= shared.copies_)
-    throw std::invalid_argument("MedianBackground: copy " + std::to_string(copy) + " of a background shared by " +
-                                std::to_string(shared.copies_));
-  shared_ = &shared;
-  copy_ = copy;
-  history_.clear();  // the shared one is used
-  history_.shrink_to_fit();
 }
 
 void MedianBackground::setRowRange(int row_begin, int row_end) noexcept {

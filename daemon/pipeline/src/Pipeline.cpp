@@ -96,8 +96,6 @@ struct Pipeline::Impl final : TrackSink {
                               ? std::make_unique<SharedMedianCycles>(cfg.background, width, height, 2)
                               : nullptr),
         primary(cfg, width, height, shared_background.get(), 0),
-        background(primary.background),
-        segmenter(primary.segmenter),
         aggregator(cfg.measurement, surf,
                    shapeCorrectionFor(cfg.measurement.shape_correction, cfg.geometry.pixel_size_um, &shape_warning)),
         tracker(cfg.tracking, cfg.measurement, ChannelGeometry{}, cfg.segmentation.max_objects),
@@ -120,13 +118,13 @@ struct Pipeline::Impl final : TrackSink {
     } else if (split) {
       // Up to kMaxHandoffs, no more than the ring's slots, and within kHandoffBudgetBytes (a
       // hand-off is sized for the worst frame: ~2.4 MB at 2048 x 48, far more for large ROIs).
-      SegmentHandoff first = segmenter.makeHandoff();
+      SegmentHandoff first = primary.segmenter.makeHandoff();
       const std::size_t by_memory = std::max<std::size_t>(2, kHandoffBudgetBytes / std::max<std::size_t>(1, first.bytes()));
       n = static_cast<int>(std::min<std::size_t>({static_cast<std::size_t>(kMaxHandoffs),
                                                   static_cast<std::size_t>(cfg.ring.slot_count), by_memory}));
       work.resize(static_cast<std::size_t>(n));
       work[0].handoff = std::move(first);
-      for (int i = 1; i < n; ++i) work[static_cast<std::size_t>(i)].handoff = segmenter.makeHandoff();
+      for (int i = 1; i < n; ++i) work[static_cast<std::size_t>(i)].handoff = primary.segmenter.makeHandoff();
     } else {
       work.resize(1);
     }
@@ -170,8 +168,6 @@ struct Pipeline::Impl final : TrackSink {
   std::unique_ptr<SharedMedianCycles> shared_background;
   Analyser primary;                 // the pixel thread's, the analysis thread's, frame worker 0's
   std::optional<Analyser> secondary;  // frame worker 1's (frame split only)
-  MedianBackground& background;     // primary's
-  Segmenter& segmenter;             // primary's
   CellAggregator aggregator;
   Tracker tracker;             // preallocated; gets the geometry when the background is ready
   LatencyHistogram latency;
@@ -201,7 +197,7 @@ struct Pipeline::Impl final : TrackSink {
     Work::Kind kind = Work::Kind::not_ready;
     bool geometry_now = false;
     std::uint32_t object_count = 0;  // its objects: Block::objects[frame index * max_objects, ...)
-    std::int64_t rejected_edge = 0, rejected_small = 0, rejected_large = 0;  // the owner's totals
+    SegmentationCounters counters;   // the owner's segmenter's, after this frame
   };
   struct Block {
     std::vector<BlockFrame> frames;       // block_frames
@@ -218,15 +214,15 @@ struct Pipeline::Impl final : TrackSink {
   std::array<std::unique_ptr<FrameQueue>, 2> frame_queues;  // acquisition -> worker 0 / 1
   std::unique_ptr<std::atomic<std::uint8_t>[]> slot_readers;  // workers yet to finish with a slot
   std::mutex release_mutex;  // the ring's free queue and Camera::returnFrame: one thread at a time
-  // The tracker's token: the worker that sets it tracks every completed block in order, then
-  // clears it. The fields after it are the holder's.
+  // The tracker's token: the worker that sets it tracks every published frame in order, then
+  // clears it. The five fields after it belong to the holder.
   std::atomic<bool> tracking_busy{false};
   std::int64_t next_block = 0;
   bool tracking_failed = false;
-  std::array<SegmentationCounters, 2> worker_counters{};
+  std::array<SegmentationCounters, 2> worker_counters{};  // each owner's, as of its last tracked frame
   Clock::time_point last_status_time = Clock::now();
   std::int64_t last_status_processed = 0;
-  std::atomic<std::int64_t> blocks_tracked{0};
+  std::atomic<std::int64_t> blocks_tracked{0};  // blocks fully tracked (their buffers are free)
   std::mutex block_mutex;  // with block_freed: a worker waiting for a block buffer
   std::condition_variable block_freed;
 
@@ -453,10 +449,8 @@ struct Pipeline::Impl final : TrackSink {
           try {
             job.kind = prepareFrame(frame, job);
           } catch (...) {  // set-up work (geometry) on the first ready frame
-            std::lock_guard lock(mutex);
-            error = std::current_exception();
+            failWith(std::current_exception());
             failed = true;
-            stop.store(true);
             job.kind = Work::Kind::failed;
           }
         }
@@ -488,7 +482,8 @@ struct Pipeline::Impl final : TrackSink {
   // Pixel thread: the background and the first half of the segmentation, into the hand-off.
   Work::Kind prepareFrame(const ImageView16& frame, Work& job) {
     if (!updateBackground(primary, frame, job.geometry_now)) return Work::Kind::not_ready;
-    segmenter.prepare(frame, background.image(), segmenter.thresholdFor(background.noiseSigma()), job.handoff);
+    primary.segmenter.prepare(frame, primary.background.image(),
+                              primary.segmenter.thresholdFor(primary.background.noiseSigma()), job.handoff);
     return Work::Kind::segmented;
   }
 
@@ -513,10 +508,8 @@ struct Pipeline::Impl final : TrackSink {
         try {
           finishFrame(job);
         } catch (...) {  // set-up work (tracker allocation) on the first segmented frame
-          std::lock_guard lock(mutex);
-          error = std::current_exception();
+          failWith(std::current_exception());
           failed = true;
-          stop.store(true);
         }
       }
       work_free.push(w);
@@ -557,14 +550,12 @@ struct Pipeline::Impl final : TrackSink {
         // the frame and the background, still in the cache, instead of a copy of the differences.
         if (updateBackground(primary, frame, job.geometry_now)) {
           if (job.geometry_now) acceptGeometry(primary);
-          trackObjects(job.info, segmenter.segment(frame, background.image(),
-                                                   segmenter.thresholdFor(background.noiseSigma())));
+          trackObjects(job.info, primary.segmenter.segment(frame, primary.background.image(),
+                                                           primary.segmenter.thresholdFor(primary.background.noiseSigma())));
         }
       } catch (...) {  // set-up work (geometry, tracker allocation) on the first ready frame
-        std::lock_guard lock(mutex);
-        error = std::current_exception();
+        failWith(std::current_exception());
         failed = true;
-        stop.store(true);
       }
       // The last read of the frame's pixels is over: a lent buffer goes back to the camera now,
       // not when the slot is next grabbed into (a driver's buffer pool must not wait for that).
@@ -579,11 +570,11 @@ struct Pipeline::Impl final : TrackSink {
   // Analysis thread (two threads): the second half of the segmentation, then tracking.
   void finishFrame(const Work& job) {
     if (job.geometry_now) acceptGeometry(primary);
-    trackObjects(job.info, segmenter.finish(job.handoff));
+    trackObjects(job.info, primary.segmenter.finish(job.handoff));
   }
 
   void trackObjects(const camera::FrameInfo& info, std::span<const DetectedObject> objects) {
-    storeRejected(segmenter.counters());
+    storeRejected(primary.segmenter.counters());
     tracker.update(info, objects, frame_width, *this);
   }
 
@@ -595,8 +586,8 @@ struct Pipeline::Impl final : TrackSink {
 
   // --- frame workers (the frame split). Worker `me` reads every frame in order: the frames of
   // the blocks it owns (block b belongs to worker b % 2) it segments into the block's buffer,
-  // the others only update its background (which reads the pixels of sample frames alone), so
-  // that both backgrounds are the one background of a single thread at every frame.
+  // the others only update its copy of the shared background (reading none of their pixels), so
+  // that both copies are the one background of a single thread at every frame.
   void frameWorker(int me) noexcept {
     startThread(me == 0 ? "pc-frames-0" : "pc-frames-1", 0);
     Analyser& a = me == 0 ? primary : *secondary;
@@ -645,10 +636,7 @@ struct Pipeline::Impl final : TrackSink {
             f.kind = Work::Kind::failed;
           }
         }
-        const auto& c = a.segmenter.counters();
-        f.rejected_edge = c.rejected_edge;
-        f.rejected_small = c.rejected_small;
-        f.rejected_large = c.rejected_large;
+        f.counters = a.segmenter.counters();
         ++in_block;
         if (in_block == block_frames || queue.size_approx() == 0) publishFrames(*block, in_block);
         if (in_block == block_frames) block = nullptr;
@@ -668,6 +656,7 @@ struct Pipeline::Impl final : TrackSink {
     drainTracking();
   }
 
+  // A set-up error on a pipeline thread: the first one is what run() rethrows; the run stops.
   void failWith(std::exception_ptr e) noexcept {
     std::lock_guard lock(mutex);
     if (!error) error = e;
@@ -753,11 +742,7 @@ struct Pipeline::Impl final : TrackSink {
       }
     }
     block.tracked = filled;
-    const BlockFrame& newest = block.frames[static_cast<std::size_t>(filled - 1)];
-    SegmentationCounters& mine = worker_counters[static_cast<std::size_t>(owner)];
-    mine.rejected_edge = newest.rejected_edge;
-    mine.rejected_small = newest.rejected_small;
-    mine.rejected_large = newest.rejected_large;
+    worker_counters[static_cast<std::size_t>(owner)] = block.frames[static_cast<std::size_t>(filled - 1)].counters;
     SegmentationCounters sum = worker_counters[0];
     sum.rejected_edge += worker_counters[1].rejected_edge;
     sum.rejected_small += worker_counters[1].rejected_small;

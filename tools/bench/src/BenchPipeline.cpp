@@ -257,9 +257,10 @@ int runStandard(const Args& a, const surface::CalibrationSurface& surf) {
   j["streaming_read"] = {{"frames_per_s", stream_fps}, {"bytes_per_s", stream.bytes_per_s}};
   std::fflush(stdout);
 
-  // (a) the OpenCV reference, run just before and just after the pipeline: this VM changes speed
-  // from one run to the next by up to ~25 % (docs/performance.md, session 10), so the ratio is
-  // taken against the mean of the two, and both are printed.
+  // (a) the OpenCV reference, run just before and just after the pipeline: the development VM
+  // changes speed from one run to the next (the reference 66 us per frame before a pipeline run
+  // and 88.5 us after it; docs/performance.md, session 10), so the ratio is taken against the
+  // mean time per frame of the two, and against each is printed too.
   std::unique_ptr<bench::ReferencePipeline> ref;
   const std::int64_t rn = a.reference_frames > 0 ? a.reference_frames : n;
   const auto runReference = [&](const char* label, const char* key) {

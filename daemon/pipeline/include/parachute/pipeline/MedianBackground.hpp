@@ -81,7 +81,16 @@ class MedianBackground {
     recomputeRows(history_.data(), samples_, median_.data(), row_begin, row_end);
   }
   void estimateNoise(const ImageView16& frame) noexcept;
+  // Both constructors: a shared copy (shared != nullptr) has no history of its own.
+  MedianBackground(const BackgroundConfig& config, int width_px, int height_px, SharedMedianCycles* shared,
+                   int copy);
   bool updateShared(const ImageView16& frame, bool owns_frame) noexcept;
+  // A sample: the noise estimate against the current image (from the second sample on), the
+  // band rows of `frame` into plane `next_plane` of `history`, which then advances. True while
+  // the history is filling up (the warm-up: the median is then recomputed at once).
+  bool takeSample(const ImageView16& frame, std::uint16_t* history, int& next_plane) noexcept;
+  // The recompute cycle that starts at a sample: done already (warm-up) or from the first row.
+  void beginCycle(bool warm_up) noexcept;
   void copyRows(const std::uint16_t* from, int row_begin, int row_end) noexcept;
   // The rows [first, second) the current recompute cycle reaches at this frame (empty when the
   // cycle is done); advances the cycle.

@@ -12,9 +12,9 @@
 //    order (a queue each from the acquisition thread). Block b of analysisBlockFrames()
 //    consecutive frames (32 by default) belongs to worker b % 2, which segments it whole
 //    (background, Segmenter::segment) into one of four block buffers; on the other worker's
-//    blocks a worker only updates its own copy of the median background (which reads the pixels
-//    of sample frames alone), so both copies are at every frame the background a single thread
-//    would have. A slot goes back to the ring when both workers are done with it. Completed
+//    blocks a worker only updates its copy of the median background, reading none of their
+//    pixels (the two copies share one history and each cycle's median: SharedMedianCycles), so
+//    both copies are at every frame the background a single thread would have. A slot goes back to the ring when both workers are done with it. Completed
 //    blocks are tracked, measured and published in frame order by whichever worker finds the
 //    tracker free (a token; the publisher is called by one thread at a time). Replay latency
 //    grows by up to two blocks.

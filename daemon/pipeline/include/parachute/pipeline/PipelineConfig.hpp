@@ -142,8 +142,8 @@ inline constexpr std::size_t kAutoRingReplayBytes = std::size_t{256} << 20;
 inline constexpr std::size_t kAutoRingMaxBytes = std::size_t{1} << 30;
 
 /// The automatic slot count: kAutoRingReplaySlots for replay, fewer where their slots would need
-/// more than kAutoRingReplayBytes (back-pressure: no frame is dropped whatever the ring's depth); for a live source ceil(kLiveRingSeconds * frame_rate_hz) slots,
-/// at least kAutoRingMinSlots and at most what kAutoRingMaxBytes holds at `slot_bytes` per
+/// more than kAutoRingReplayBytes (back-pressure: no frame is dropped whatever the ring's depth);
+/// for a live source ceil(kLiveRingSeconds * frame_rate_hz) slots, at least kAutoRingMinSlots and at most what kAutoRingMaxBytes holds at `slot_bytes` per
 /// slot (and 65536). Sets *capped when the memory bound cut it short of kLiveRingSeconds.
 int autoSlotCount(bool live, double frame_rate_hz, std::size_t slot_bytes, bool* capped = nullptr) noexcept;
 
@@ -163,15 +163,16 @@ struct PipelineConfig {
   /// segmentation, tracking and measurement. 2: two threads share that work as analysis_split
   /// says; the same results bit for bit. 0 (default): automatic, resolved by the
   /// Pipeline from the camera: 2 for a replay source when the process may use at least two CPUs
-  /// (full-speed replay runs 1.6-1.75x as fast with the frame split at 2048 x 48 on the 2-core VM), otherwise
-  /// 1, and 1 for a live camera (less CPU and latency per frame; docs/performance.md).
+  /// (full-speed replay runs 1.6-1.75x as fast with the frame split at 2048 x 48 on the 2-core
+  /// VM), otherwise 1, and 1 for a live camera (less CPU and latency per frame;
+  /// docs/performance.md).
   int analysis_threads = 0;
   /// With two analysis threads, how they share the work (the results are the same bit for bit):
-  ///  - frames (default): each thread segments every other block of analysis_block_frames()
-  ///    consecutive frames from start to end (background, segmentation, edges, moments) and
-  ///    keeps its own exact copy of the median background, updated on every frame (the other
-  ///    thread's blocks cost it only the median update); whichever thread completes a block
-  ///    tracks the completed blocks in frame order. Latency grows by up to two blocks (replay).
+  ///  - frames (default): each thread segments every other block of analysisBlockFrames()
+  ///    consecutive frames from start to end (background, segmentation, edges, moments); the
+  ///    two copies of the median background share one history and compute each recompute
+  ///    cycle's median once (SharedMedianCycles); whichever thread finds the tracker free tracks
+  ///    the finished frames in frame order. Latency grows by up to two blocks (replay).
   ///  - stages: a pixel thread makes the background update, threshold pass and labelling of
   ///    every frame, the analysis thread the rest (one hand-off per frame; lower latency).
   AnalysisSplit analysis_split = AnalysisSplit::frames;
