@@ -5,7 +5,7 @@ add_library(parachute_sim_app)
 add_library(parachute::sim_app ALIAS parachute_sim_app)
 target_sources(parachute_sim_app PRIVATE src/LatticeUnits.cpp src/CaseConfig.cpp src/CaseSetup.cpp
                src/Silhouette.cpp src/SteadyState.cpp src/MeshQuality.cpp src/RunOutput.cpp src/CaseSolvers.cpp src/CaseRunner.cpp src/Sweep.cpp src/SweepStatus.cpp
-               src/SurfaceBuilder.cpp)
+               src/SurfaceBuilder.cpp src/RotatedViews.cpp)
 target_include_directories(parachute_sim_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(parachute_sim_app
   PUBLIC parachute::surface parachute::membrane parachute::lbm parachute::coupling nlohmann_json::nlohmann_json

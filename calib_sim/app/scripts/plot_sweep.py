@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Figures of a parachute-sim sweep, like the paper's: steady Ta against eps for each Ca,
-U_cell/U against eps, the steady silhouettes, and the Ca_cell(Ta, eps) surface.
+U_cell/U against eps, the steady silhouettes, the Ca_cell(Ta, eps) surface and the share of
+one cell's mu_s uncertainty that comes from not knowing which way up it entered.
 
 Reads DIR/sweep.json and every DIR/case-*/summary.json (finished cases; a case still running or
 not started is drawn as missing). The surface panel needs a grid from the surface file:
@@ -48,13 +49,19 @@ def load_sweep(directory):
                 fail(f"{summary_path}: not JSON ({e})")
             node.update(status=s.get("status", "missing"), ta=s.get("taylor_deformation"),
                         eps=s.get("confinement"), velocity_ratio=s.get("velocity_ratio"),
-                        ca_cell=s.get("cell_capillary_number"), silhouette=s.get("silhouette_xy_over_h"))
+                        ca_cell=s.get("cell_capillary_number"), silhouette=s.get("silhouette_xy_over_h"),
+                        ta_xz=s.get("taylor_deformation_xz"), eps_xz=s.get("confinement_xz"))
+            # The surface node: the mean of the two views where the run recorded both (as
+            # parachute-sim surface takes it).
+            both = node["ta"] is not None and node["ta_xz"] is not None and node["eps_xz"] is not None
+            node["ta_node"] = 0.5 * (node["ta"] + node["ta_xz"]) if both else node["ta"]
+            node["eps_node"] = 0.5 * (node["eps"] + node["eps_xz"]) if both else node["eps"]
         nodes.append(node)
     return sweep, nodes
 
 
 def load_grid(path):
-    ta, eps, ca = [], [], []
+    ta, eps, ca, rel = [], [], [], []
     try:
         with open(path, newline="") as f:
             rows = list(csv.DictReader(f))
@@ -65,9 +72,11 @@ def load_grid(path):
             ta.append(float(row["taylor_deformation"]))
             eps.append(float(row["confinement"]))
             ca.append(float(row["cell_capillary_number"]) if row["cell_capillary_number"] else math.nan)
+            value = row.get("orientation_relative_sd")  # absent in grids of older tools
+            rel.append(float(value) if value else math.nan)
         except (KeyError, ValueError):
             fail(f"--grid {path}: not a grid written by parachute-surface grid (row {row})")
-    return ta, eps, ca
+    return ta, eps, ca, rel
 
 
 def main():
@@ -158,7 +167,7 @@ def main():
 
     # The surface Ca_cell(Ta, eps) from the grid, with the steady nodes on it.
     if args.grid:
-        ta, eps, ca = load_grid(args.grid)
+        ta, eps, ca, rel = load_grid(args.grid)
         ta_axis = sorted(set(ta))
         eps_axis = sorted(set(eps))
         if len(ta_axis) * len(eps_axis) != len(ta):
@@ -169,14 +178,37 @@ def main():
             mesh = ax.pcolormesh(ta_axis, eps_axis, np.log10(values), shading="auto", cmap="magma")
             bar = fig.colorbar(mesh, ax=ax)
             bar.set_label("log10 Ca_cell")
+        def draw_nodes(ax):
+            # Each steady node at the mean of its two views, a line to each view.
+            for n in steady:
+                if n.get("ta_xz") is not None and n.get("eps_xz") is not None:
+                    ax.plot([n["ta"], n["ta_xz"]], [n["eps"], n["eps_xz"]], "-", color="0.45", lw=0.7)
+                ax.plot(n["ta_node"], n["eps_node"], "o", mfc="white", mec="k", ms=5)
+                ax.annotate(f"{n['ca_cell']:.2f}", (n["ta_node"], n["eps_node"]), fontsize=6, xytext=(3, 3),
+                            textcoords="offset points")
+            ax.set_xlabel("Taylor deformation Ta (mean of the x-y and x-z views)")
+            ax.set_ylabel("confinement eps (mean of the views)")
+
         for n in steady:
-            ax.plot(n["ta"], n["eps"], "o", mfc="white", mec="k", ms=5)
-            ax.annotate(f"{n['ca_cell']:.2f}", (n["ta"], n["eps"]), fontsize=6, xytext=(3, 3),
-                        textcoords="offset points")
-        ax.set_xlabel("Taylor deformation Ta")
-        ax.set_ylabel("confinement eps")
-        ax.set_title(f"Ca_cell(Ta, eps) (white: outside the domain; dots: steady nodes, Ca_cell)\n{state}", fontsize=8)
+            if n["ta_node"] is None:
+                fail(f"{n['folder']}: steady but its summary.json has no taylor_deformation")
+        draw_nodes(ax)
+        ax.set_title(f"Ca_cell(Ta, eps) (white: outside the domain; dots: steady nodes, Ca_cell;\n"
+                     f"lines: to the node's x-y and x-z views)\n{state}", fontsize=8)
         save(fig, "surface")
+
+        rel_values = np.array(rel).reshape(len(eps_axis), len(ta_axis))
+        if np.isfinite(rel_values).any():
+            fig, ax = plt.subplots(figsize=(6.4, 4.8))
+            mesh = ax.pcolormesh(ta_axis, eps_axis, 100.0 * rel_values, shading="auto", cmap="viridis",
+                                 vmin=0.0, vmax=min(60.0, float(np.nanmax(100.0 * rel_values))))
+            bar = fig.colorbar(mesh, ax=ax)
+            bar.set_label("1-sigma of mu_s from the orientation alone, %")
+            draw_nodes(ax)
+            inside = rel_values[np.isfinite(rel_values)]
+            ax.set_title(f"orientation's share of one cell's mu_s uncertainty (median {100 * np.median(inside):.1f} %"
+                         f" over the domain)\n{state}", fontsize=8)
+            save(fig, "orientation")
     for path in written:
         print(path)
 

@@ -98,17 +98,30 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incompl
       node_records.push_back(record);
       continue;
     }
-    // The half-difference of the views is the orientation's share of the uncertainty
-    // (simulator.md, "The surface").
+    // A cell enters either way up: face to the camera (the run's x-y view) or turned a quarter
+    // turn about the channel axis (its x-z view), the two states that the square duct's
+    // symmetry maps onto each other, equally likely. The node is their mean, and half their
+    // difference is how far one cell's Ta and eps lie from it: the orientation's share of that
+    // cell's uncertainty (surface.md, "Orientation").
     const NodeShape shape = nodeShapeOf(s);
-    if (shape.two_views) {
-      record["taylor_deformation_xy"] = s.at("taylor_deformation").get<double>();
-      record["taylor_deformation_xz"] = s["taylor_deformation_xz"].get<double>();
-      record["confinement_xy"] = s.at("confinement").get<double>();
-      record["confinement_xz"] = s["confinement_xz"].get<double>();
-    }
     node.taylor_deformation = shape.taylor_deformation;
     node.confinement = shape.confinement;
+    if (shape.two_views) {
+      const double ta_xy = s.at("taylor_deformation").get<double>(), ta_xz = s["taylor_deformation_xz"].get<double>();
+      const double eps_xy = s.at("confinement").get<double>(), eps_xz = s["confinement_xz"].get<double>();
+      record["taylor_deformation_xy"] = ta_xy;
+      record["taylor_deformation_xz"] = ta_xz;
+      record["confinement_xy"] = eps_xy;
+      record["confinement_xz"] = eps_xz;
+      node.taylor_orientation_sd = 0.5 * std::fabs(ta_xy - ta_xz);
+      node.confinement_orientation_sd = 0.5 * std::fabs(eps_xy - eps_xz);
+      node.orientation_correlation = node.taylor_orientation_sd > 0.0 && node.confinement_orientation_sd > 0.0
+                                         ? ((ta_xy - ta_xz) * (eps_xy - eps_xz) > 0.0 ? 1.0 : -1.0)
+                                         : 0.0;
+      record["taylor_orientation_sd"] = node.taylor_orientation_sd;
+      record["confinement_orientation_sd"] = node.confinement_orientation_sd;
+      record["orientation_correlation"] = node.orientation_correlation;
+    }
     node.velocity_ratio = s.at("velocity_ratio").get<double>();
     node.cell_capillary_number = s.at("cell_capillary_number").get<double>();
     node.steady_residual = s.value("residual", nan);

@@ -5,6 +5,7 @@
 #include <parachute/simapp/CaseConfig.hpp>
 #include <parachute/simapp/CaseRunner.hpp>
 #include <parachute/simapp/CaseSetup.hpp>
+#include <parachute/simapp/RotatedViews.hpp>
 #include <parachute/simapp/SurfaceBuilder.hpp>
 #include <parachute/simapp/SweepStatus.hpp>
 #include <parachute/simapp/Sweep.hpp>
@@ -123,6 +124,13 @@ int main(int argc, char** argv) {
   CLI::App* status = app.add_subcommand("status", "where a sweep folder stands, case by case (read from its files)");
   status->add_option("dir", status_dir, "sweep folder")->required();
 
+  std::string views_dir;
+  int views_angles = 12;
+  CLI::App* views = app.add_subcommand(
+      "views", "Ta and eps of a finished rbc_duct case's final shape turned about the channel axis (a diagnostic)");
+  views->add_option("case_dir", views_dir, "case folder (case.toml, final_shape.json)")->required();
+  views->add_option("--angles", views_angles, "views over 180 degrees")->check(CLI::Range(1, 360));
+
   CLI::App* describe = app.add_subcommand("describe", "print a case's lattice set-up without running it");
   describe->add_option("case", case_file, "case file (TOML)")->required();
   describe->add_option("--set", sets, "override a case key, key=value (repeatable)");
@@ -140,6 +148,15 @@ int main(int argc, char** argv) {
     }
     if (*status) {
       for (const auto& line : describeSweepProgress(readSweepProgress(status_dir))) std::printf("%s\n", line.c_str());
+      return 0;
+    }
+    if (*views) {
+      const RotatedViews v = rotatedViewsOfCase(views_dir, views_angles);
+      std::printf("# %s: final shape turned by theta about the channel axis (0: x-y view, 90: x-z view)\n",
+                  views_dir.c_str());
+      std::printf("theta_deg,taylor_deformation,confinement\n");
+      for (std::size_t k = 0; k < v.angles_deg.size(); ++k)
+        std::printf("%.2f,%.5f,%.5f\n", v.angles_deg[k], v.taylor_deformation[k], v.confinement[k]);
       return 0;
     }
     if (*describe) {

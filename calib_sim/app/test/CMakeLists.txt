@@ -6,6 +6,7 @@ target_link_libraries(parachute_sim_app_test PRIVATE parachute::sim_app parachut
                       GTest::gtest_main)
 target_compile_definitions(parachute_sim_app_test PRIVATE
   PARACHUTE_CASES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../cases"
+  PARACHUTE_SWEEPS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../sweeps"
   PARACHUTE_APP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(parachute_sim_app_test DISCOVERY_TIMEOUT 30)
 
@@ -33,7 +34,8 @@ if(PARACHUTE_WITH_MPI AND PARACHUTE_MPIRUN)
   # The sweep's figures from that sweep (skipped without matplotlib).
   add_test(NAME parachute_sim.PlotSweepDrawsTheFiguresOfASweep
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/plot_sweep_test.sh ${CMAKE_CURRENT_SOURCE_DIR}/../scripts/plot_sweep.py
-                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_sweep ${CMAKE_CURRENT_BINARY_DIR}/plot_sweep)
+                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_sweep ${CMAKE_CURRENT_BINARY_DIR}/plot_sweep
+                   $<$<TARGET_EXISTS:parachute-surface>:$<TARGET_FILE:parachute-surface>>)
   set_tests_properties(parachute_sim.PlotSweepDrawsTheFiguresOfASweep PROPERTIES
                        FIXTURES_REQUIRED tiny_mpi_sweep SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()

@@ -1,11 +1,14 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <parachute/simapp/CaseRunner.hpp>
+#include <parachute/simapp/CaseConfig.hpp>
+#include <parachute/simapp/RotatedViews.hpp>
 #include <parachute/simapp/RunOutput.hpp>
 #include <parachute/simapp/SurfaceBuilder.hpp>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -98,6 +101,42 @@ TEST(SurfaceBuilder, AveragesTheTwoViewsWhereTheSummaryHasBoth) {
   EXPECT_NEAR(rec["taylor_deformation_xy"].get<double>(), f.ta(0.6, 1.05), 1e-12);
   EXPECT_NEAR(rec["taylor_deformation_xz"].get<double>(), f.ta(0.6, 1.05) + 0.04, 1e-12);
   EXPECT_NEAR(surf.node(1, 1).taylor_deformation, f.ta(f.ca[1], 1.05), 1e-12);
+  // Half the views' difference is the node's orientation spread; Ta rises and eps falls from
+  // the x-y to the x-z view here, so they are anti-correlated. One view: no spread.
+  EXPECT_NEAR(n.taylor_orientation_sd, 0.02, 1e-12);
+  EXPECT_NEAR(n.confinement_orientation_sd, 0.01, 1e-12);
+  EXPECT_EQ(n.orientation_correlation, -1.0);
+  EXPECT_NEAR(rec["taylor_orientation_sd"].get<double>(), 0.02, 1e-12);
+  EXPECT_EQ(surf.node(1, 1).taylor_orientation_sd, 0.0);
+  EXPECT_EQ(surf.node(1, 1).orientation_correlation, 0.0);
+}
+
+TEST(SurfaceBuilder, ViewsOfAShippedCaseTurnedByZeroAndNinetyDegreesAreTheRunsOwnTwoViews) {
+  // A finished case of the committed sweep: its final shape, measured again turned about the
+  // channel axis, reproduces the x-y and x-z views its summary recorded during the run.
+  const fs::path case_dir = fs::path(PARACHUTE_SWEEPS_DIR) / "default/case-0028";
+  if (!fs::exists(case_dir / "final_shape.json")) GTEST_SKIP() << "no " << case_dir;
+  const auto summary = readJson(case_dir / "summary.json");
+  const RotatedViews v = rotatedViewsOfCase(case_dir, 4);
+  ASSERT_EQ(v.angles_deg.size(), 4u);
+  EXPECT_EQ(v.angles_deg[2], 90.0);
+  EXPECT_NEAR(v.taylor_deformation[0], summary["taylor_deformation"].get<double>(), 2e-4);
+  EXPECT_NEAR(v.confinement[0], summary["confinement"].get<double>(), 2e-4);
+  EXPECT_NEAR(v.taylor_deformation[2], summary["taylor_deformation_xz"].get<double>(), 2e-4);
+  EXPECT_NEAR(v.confinement[2], summary["confinement_xz"].get<double>(), 2e-4);
+  // Turned by 45 degrees the shape is not a state of the square duct: its cross-section follows
+  // the walls, and the diagonal view is wider than either wall-aligned one.
+  EXPECT_GT(v.confinement[1], std::max(v.confinement[0], v.confinement[2]) + 0.01);
+}
+
+TEST(SurfaceBuilder, RotatedViewsOfACaseFolderWithoutAShapeNameTheFile) {
+  FakeSweep f("surface_views_missing");
+  try {
+    (void)rotatedViewsOfCase(f.dir / "case-0001", 4);
+    FAIL() << "no error";
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("case-0001"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SurfaceBuilder, RefusesAnIncompleteSweepNamingTheMissingCase) {

@@ -54,6 +54,13 @@ class MonotoneCurve {
   std::unique_ptr<gsl_interp, Free> interp_;
 };
 
+bool anyOrientationSpread(const std::vector<SurfaceNode>& nodes) {
+  for (const auto& n : nodes)
+    if (n.taylor_orientation_sd != 0.0 || n.confinement_orientation_sd != 0.0 || n.orientation_correlation != 0.0)
+      return true;
+  return false;
+}
+
 std::string fnv1a64(const std::vector<double>& ca, const std::vector<double>& size,
                     const std::vector<SurfaceNode>& nodes) {
   std::uint64_t h = 1469598103934665603ull;
@@ -73,6 +80,13 @@ std::string fnv1a64(const std::vector<double>& ca, const std::vector<double>& si
     mix(f, sizeof f);
     const unsigned char s = n.steady ? 1 : 0;
     mix(&s, 1);
+  }
+  // The spread enters only where a surface has one, so surfaces without it keep their checksum.
+  if (anyOrientationSpread(nodes)) {
+    for (const auto& n : nodes) {
+      const double f[] = {n.taylor_orientation_sd, n.confinement_orientation_sd, n.orientation_correlation};
+      mix(f, sizeof f);
+    }
   }
   char buf[32];
   std::snprintf(buf, sizeof buf, "fnv1a64:%016llx", static_cast<unsigned long long>(h));
@@ -104,6 +118,13 @@ CalibrationSurface CalibrationSurface::fromNodes(std::vector<double> capillary_a
                          std::to_string(i / capillary_axis.size()) + ", Ca index " +
                          std::to_string(i % capillary_axis.size()) +
                          ") is steady but holds a non-finite or non-positive value");
+    if (!(n.taylor_orientation_sd >= 0.0) || !(n.confinement_orientation_sd >= 0.0) ||
+        !(std::fabs(n.orientation_correlation) <= 1.0 + 1e-12) || !std::isfinite(n.taylor_orientation_sd) ||
+        !std::isfinite(n.confinement_orientation_sd))
+      throw SurfaceError(who + ": node " + std::to_string(i) + " (size " +
+                         std::to_string(i / capillary_axis.size()) + ", Ca index " +
+                         std::to_string(i % capillary_axis.size()) +
+                         ") has an orientation spread that is negative, not finite, or a correlation outside [-1, 1]");
   }
   CalibrationSurface s;
   s.ca_axis_ = std::move(capillary_axis);
@@ -126,8 +147,9 @@ void CalibrationSurface::buildTable() {
   // at low Ca, or a fall of Ta at high Ca -- are left out with a warning: there (Ta, eps) does
   // not tell Ca apart.
   struct Column {
-    std::vector<double> u, ta, eps, vr;
+    std::vector<double> u, ta, eps, vr, ta_sd, eps_sd, corr;
   };
+  const bool spread = anyOrientationSpread(nodes_);
   std::vector<Column> columns(n_size);
   std::vector<std::size_t> steady_ca;
   for (std::size_t j = 0; j < n_size; ++j) {
@@ -164,6 +186,9 @@ void CalibrationSurface::buildTable() {
       c.ta.push_back(n.taylor_deformation);
       c.eps.push_back(n.confinement);
       c.vr.push_back(n.velocity_ratio);
+      c.ta_sd.push_back(n.taylor_orientation_sd);
+      c.eps_sd.push_back(n.confinement_orientation_sd);
+      c.corr.push_back(n.orientation_correlation);
     }
   }
 
@@ -190,6 +215,11 @@ void CalibrationSurface::buildTable() {
     eps_axis_[l] = eps_lo + (eps_hi - eps_lo) * static_cast<double>(l) / (kEpsSamples - 1);
   ca_cell_table_.assign(kTaSamples * kEpsSamples, kNaN);
   velocity_ratio_table_.assign(kTaSamples * kEpsSamples, kNaN);
+  if (spread) {
+    taylor_sd_table_.assign(kTaSamples * kEpsSamples, kNaN);
+    confinement_sd_table_.assign(kTaSamples * kEpsSamples, kNaN);
+    correlation_table_.assign(kTaSamples * kEpsSamples, kNaN);
+  }
   // Table points covered by a triangle whose value disagrees with the first cover's: a fold of
   // the map (Ca, size) -> (Ta, eps), where one (Ta, eps) has two answers.
   std::vector<unsigned char> ambiguous(kTaSamples * kEpsSamples, 0);
@@ -204,7 +234,7 @@ void CalibrationSurface::buildTable() {
   constexpr int kUSteps = 256, kSSteps = 48;
   const double dta = (ta_hi - ta_lo) / (kTaSamples - 1), deps = (eps_hi - eps_lo) / (kEpsSamples - 1);
   struct Vertex {
-    double ta, eps, cac, vr;
+    double ta, eps, cac, vr, ta_sd, eps_sd, corr;
   };
   auto fill = [&](const Vertex& a, const Vertex& b, const Vertex& c) {
     const double det = (b.ta - a.ta) * (c.eps - a.eps) - (c.ta - a.ta) * (b.eps - a.eps);
@@ -232,6 +262,11 @@ void CalibrationSurface::buildTable() {
           if (!ambiguous[idx]) {
             slot = cac;
             velocity_ratio_table_[idx] = vr;
+            if (spread) {
+              taylor_sd_table_[idx] = wa * a.ta_sd + wb * b.ta_sd + wc * c.ta_sd;
+              confinement_sd_table_[idx] = wa * a.eps_sd + wb * b.eps_sd + wc * c.eps_sd;
+              correlation_table_[idx] = wa * a.corr + wb * b.corr + wc * c.corr;
+            }
           }
         } else if (std::fabs(slot - cac) > 1e-6 * std::fabs(cac)) {
           // Covered twice with different answers: a fold. (Adjacent triangles agree on their
@@ -242,11 +277,14 @@ void CalibrationSurface::buildTable() {
     }
   };
 
-  std::vector<MonotoneCurve> ta_of_u, eps_of_u, vr_of_u;
+  std::vector<MonotoneCurve> ta_of_u, eps_of_u, vr_of_u, ta_sd_of_u, eps_sd_of_u, corr_of_u;
   for (const Column& c : columns) {
     ta_of_u.emplace_back(c.u, c.ta);
     eps_of_u.emplace_back(c.u, c.eps);
     vr_of_u.emplace_back(c.u, c.vr);
+    ta_sd_of_u.emplace_back(c.u, c.ta_sd);
+    eps_sd_of_u.emplace_back(c.u, c.eps_sd);
+    corr_of_u.emplace_back(c.u, c.corr);
   }
   // Whether a column reaches every Ca of [u0, u1].
   auto covers = [&](std::size_t j, double u0, double u1) {
@@ -254,7 +292,7 @@ void CalibrationSurface::buildTable() {
     return c.u.size() >= 2 && u0 >= c.u.front() && u1 <= c.u.back();
   };
   std::vector<Vertex> row0(kSSteps + 1), row1(kSSteps + 1);
-  std::vector<double> run_size, run_ta, run_eps, run_vr;
+  std::vector<double> run_size, run_ta, run_eps, run_vr, run_ta_sd, run_eps_sd, run_corr;
   for (std::size_t j = 0; j + 1 < n_size; ++j) {
     const Column &c0 = columns[j], &c1 = columns[j + 1];
     if (c0.u.size() < 2 || c1.u.size() < 2) continue;
@@ -271,19 +309,26 @@ void CalibrationSurface::buildTable() {
       run_ta.clear();
       run_eps.clear();
       run_vr.clear();
+      run_ta_sd.clear();
+      run_eps_sd.clear();
+      run_corr.clear();
       for (std::size_t r = first; r <= last; ++r) {
         run_size.push_back(size_axis_[r]);
         run_ta.push_back(ta_of_u[r](u));
         run_eps.push_back(eps_of_u[r](u));
         run_vr.push_back(vr_of_u[r](u));
+        run_ta_sd.push_back(ta_sd_of_u[r](u));
+        run_eps_sd.push_back(eps_sd_of_u[r](u));
+        run_corr.push_back(corr_of_u[r](u));
       }
       const MonotoneCurve ta(run_size, run_ta), eps(run_size, run_eps), vr(run_size, run_vr);
+      const MonotoneCurve ta_sd(run_size, run_ta_sd), eps_sd(run_size, run_eps_sd), corr(run_size, run_corr);
       for (int m = 0; m <= kSSteps; ++m) {
         const double f = static_cast<double>(m) / kSSteps;
         // The end points exactly at the columns (no rounding past the curves' ends).
         const double sz = m == kSSteps ? size_axis_[j + 1] : size_axis_[j] + f * (size_axis_[j + 1] - size_axis_[j]);
         const double v = vr(sz);
-        row[static_cast<std::size_t>(m)] = {ta(sz), eps(sz), std::exp(u) * v, v};
+        row[static_cast<std::size_t>(m)] = {ta(sz), eps(sz), std::exp(u) * v, v, ta_sd(sz), eps_sd(sz), corr(sz)};
       }
     };
     rowAt(u_lo, row0);
@@ -303,6 +348,7 @@ void CalibrationSurface::buildTable() {
   for (std::size_t i = 0; i < ambiguous.size(); ++i) {
     if (!ambiguous[i]) continue;
     ca_cell_table_[i] = velocity_ratio_table_[i] = kNaN;
+    if (spread) taylor_sd_table_[i] = confinement_sd_table_[i] = correlation_table_[i] = kNaN;
     ++folded;
   }
   if (folded > 0) {
@@ -339,6 +385,17 @@ SurfaceLookup CalibrationSurface::cellCapillaryNumber(double ta, double eps) con
   out.dca_dta = ((1 - u) * (c10 - c00) + u * (c11 - c01)) / dta;
   out.dca_deps = ((1 - t) * (c01 - c00) + t * (c11 - c10)) / deps;
   out.velocity_ratio = (1 - u) * ((1 - t) * v0[0] + t * v0[1]) + u * ((1 - t) * v1[0] + t * v1[1]);
+  if (!taylor_sd_table_.empty()) {
+    const std::size_t at = l * nt + k;
+    auto bilinear = [&](const std::vector<double>& table) {
+      const double* r0 = &table[at];
+      const double* r1 = r0 + nt;
+      return (1 - u) * ((1 - t) * r0[0] + t * r0[1]) + u * ((1 - t) * r1[0] + t * r1[1]);
+    };
+    out.taylor_orientation_sd = bilinear(taylor_sd_table_);
+    out.confinement_orientation_sd = bilinear(confinement_sd_table_);
+    out.orientation_correlation = bilinear(correlation_table_);
+  }
   return out;
 }
 

@@ -3,7 +3,9 @@
 // once, into SurfaceError messages naming the file and the object.
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <string>
 #include <utility>
 #include <vector>
@@ -179,6 +181,12 @@ constexpr NodeField kNodeFields[] = {
     {"/nodes/cell_capillary_number", &SurfaceNode::cell_capillary_number},
     {"/nodes/steady_residual", &SurfaceNode::steady_residual},
 };
+// Written together when any node has an orientation spread; absent means 0 (older surfaces).
+constexpr NodeField kOrientationFields[] = {
+    {"/nodes/taylor_orientation_sd", &SurfaceNode::taylor_orientation_sd},
+    {"/nodes/confinement_orientation_sd", &SurfaceNode::confinement_orientation_sd},
+    {"/nodes/orientation_correlation", &SurfaceNode::orientation_correlation},
+};
 
 }  // namespace
 
@@ -224,6 +232,19 @@ CalibrationSurface CalibrationSurface::load(const std::filesystem::path& file) {
         r.fail("dataset '" + std::string(f.path) + "' holds NaN at a steady node (" +
                std::to_string(k / ca.size()) + ", " + std::to_string(k % ca.size()) + ")");
       nodes[k].*f.member = v[k];
+    }
+  }
+  const std::size_t orientation_present =
+      std::count_if(std::begin(kOrientationFields), std::end(kOrientationFields),
+                    [&](const NodeField& f) { return r.exists(f.path); });
+  if (orientation_present != 0 && orientation_present != std::size(kOrientationFields))
+    r.fail("datasets '/nodes/taylor_orientation_sd', '/nodes/confinement_orientation_sd' and "
+           "'/nodes/orientation_correlation' must be present together");
+  if (orientation_present != 0) {
+    for (const NodeField& f : kOrientationFields) {
+      std::vector<double> v = r.doubles(f.path, &dims);
+      check_grid(f.path, dims);
+      for (std::size_t k = 0; k < n; ++k) nodes[k].*f.member = nodes[k].steady || std::isfinite(v[k]) ? v[k] : 0.0;
     }
   }
   if (r.exists("/silhouettes")) {
@@ -277,6 +298,16 @@ void CalibrationSurface::save(const std::filesystem::path& file) const {
   for (const NodeField& f : kNodeFields) {
     for (std::size_t k = 0; k < nodes_.size(); ++k) column[k] = nodes_[k].*f.member;
     w.dataset(f.path, H5T_NATIVE_DOUBLE, column, grid);
+  }
+  bool any_spread = false;
+  for (const auto& n : nodes_)
+    any_spread = any_spread || n.taylor_orientation_sd != 0.0 || n.confinement_orientation_sd != 0.0 ||
+                 n.orientation_correlation != 0.0;
+  if (any_spread) {
+    for (const NodeField& f : kOrientationFields) {
+      for (std::size_t k = 0; k < nodes_.size(); ++k) column[k] = nodes_[k].*f.member;
+      w.dataset(f.path, H5T_NATIVE_DOUBLE, column, grid);
+    }
   }
   bool any_silhouette = false;
   for (const auto& n : nodes_) any_silhouette = any_silhouette || !n.silhouette_xy_over_h.empty();

@@ -88,6 +88,60 @@ TEST(CalibrationSurface, SavedFileLoadsWithTheSameChecksumAndAnswers) {
   std::filesystem::remove(file);
 }
 
+TEST(CalibrationSurface, CarriesTheNodesOrientationSpreadToEveryLookUpAndThroughItsFile) {
+  const auto base = makeAnalyticSurface();
+  EXPECT_EQ(base.cellCapillaryNumber(0.3, 1.0).taylor_orientation_sd, 0.0);  // no spread: none
+  auto nodes = base.nodes();
+  const std::size_t n_ca = base.capillaryAxis().size();
+  for (std::size_t k = 0; k < nodes.size(); ++k) {
+    // Constant in Ca, linear in the size index: the table must carry both exactly at the nodes.
+    nodes[k].taylor_orientation_sd = 0.01 + 0.002 * static_cast<double>(k / n_ca);
+    nodes[k].confinement_orientation_sd = 0.02;
+    nodes[k].orientation_correlation = -0.5;
+  }
+  const auto spread = CalibrationSurface::fromNodes(base.capillaryAxis(), base.sizeAxis(), nodes, base.provenance());
+  EXPECT_NE(spread.checksum(), base.checksum());
+  for (double ta : {0.15, 0.25, 0.32}) {
+    for (double eps : {0.9, 1.04, 1.2}) {
+      const auto q = spread.cellCapillaryNumber(ta, eps);
+      ASSERT_EQ(q.status, LookupStatus::ok) << ta << " " << eps;
+      EXPECT_DOUBLE_EQ(q.cell_capillary_number, base.cellCapillaryNumber(ta, eps).cell_capillary_number);
+      EXPECT_NEAR(q.confinement_orientation_sd, 0.02, 1e-12);
+      EXPECT_NEAR(q.orientation_correlation, -0.5, 1e-12);
+      EXPECT_GE(q.taylor_orientation_sd, 0.01 - 1e-12);
+      EXPECT_LE(q.taylor_orientation_sd, 0.01 + 0.002 * static_cast<double>(base.sizeAxis().size() - 1) + 1e-12);
+    }
+  }
+  // At a node's own (Ta, eps) the lookup gives that node's spread (to the table's resolution).
+  const std::size_t mid = nodes.size() / 2;
+  const auto at = spread.cellCapillaryNumber(nodes[mid].taylor_deformation, nodes[mid].confinement);
+  ASSERT_EQ(at.status, LookupStatus::ok);
+  EXPECT_NEAR(at.taylor_orientation_sd, nodes[mid].taylor_orientation_sd, 1e-4);
+
+  const auto file = tempFile("spread.h5");
+  spread.save(file);
+  const auto loaded = CalibrationSurface::load(file);
+  EXPECT_EQ(loaded.checksum(), spread.checksum());
+  EXPECT_DOUBLE_EQ(loaded.node(1, 2).taylor_orientation_sd, nodes[n_ca + 2].taylor_orientation_sd);
+  EXPECT_DOUBLE_EQ(loaded.cellCapillaryNumber(0.3, 1.0).taylor_orientation_sd,
+                   spread.cellCapillaryNumber(0.3, 1.0).taylor_orientation_sd);
+  // One of the three datasets alone is a broken file.
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  H5Ldelete(f, "/nodes/orientation_correlation", H5P_DEFAULT);
+  H5Fclose(f);
+  try {
+    (void)CalibrationSurface::load(file);
+    ADD_FAILURE() << "loaded a file with two of the three orientation datasets";
+  } catch (const SurfaceError& e) {
+    EXPECT_NE(std::string(e.what()).find("present together"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(file);
+
+  nodes[3].taylor_orientation_sd = -0.01;
+  EXPECT_THROW((void)CalibrationSurface::fromNodes(base.capillaryAxis(), base.sizeAxis(), nodes, {}), SurfaceError);
+}
+
 TEST(CalibrationSurface, CutsAColumnWhereTaStopsRisingAndSaysSo) {
   AnalyticSurfaceModel model;
   auto base = makeAnalyticSurface(model);

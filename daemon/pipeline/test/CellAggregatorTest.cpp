@@ -75,6 +75,33 @@ TEST(CellAggregator, PropagatesTheFrameToFrameSpreadThroughTheSurfaceGradient) {
   EXPECT_GT(rel, 0.001);
 }
 
+TEST(CellAggregator, AddsTheSurfacesOrientationSpreadToTheIntervalWithoutAveragingItDown) {
+  // Which way up a cell entered is one draw per cell: the surface's spread enters the variance
+  // of Ta and eps whole, with its correlation, however many frames the cell has.
+  auto nodes = analytic().nodes();
+  for (auto& node : nodes) {
+    node.taylor_orientation_sd = 0.01;
+    node.confinement_orientation_sd = 0.015;
+    node.orientation_correlation = -1.0;
+  }
+  const auto spread = surface::CalibrationSurface::fromNodes(analytic().capillaryAxis(), analytic().sizeAxis(),
+                                                             nodes, analytic().provenance());
+  MeasurementConfig c;
+  const int n = 20;
+  const results::CellResult plain = CellAggregator(c, analytic()).measure(1, steadyCell(n, 5.0, 0.30, 1.05, 0.02, 0.01), 0, 0);
+  const results::CellResult r = CellAggregator(c, spread).measure(1, steadyCell(n, 5.0, 0.30, 1.05, 0.02, 0.01), 0, 0);
+  const surface::SurfaceLookup look = spread.cellCapillaryNumber(0.30, 1.05);
+  ASSERT_NEAR(look.taylor_orientation_sd, 0.01, 1e-12);
+  EXPECT_DOUBLE_EQ(r.mu_s_uN_m, plain.mu_s_uN_m);
+  const double var_ta = r.ta_sd * r.ta_sd / n + 0.01 * 0.01;
+  const double var_eps = r.eps_sd * r.eps_sd / n + 0.015 * 0.015;
+  const double var_ca = look.dca_dta * look.dca_dta * var_ta + look.dca_deps * look.dca_deps * var_eps -
+                        2.0 * look.dca_dta * look.dca_deps * 0.01 * 0.015;
+  const double rel = std::sqrt(var_ca) / look.cell_capillary_number;
+  EXPECT_NEAR(r.mu_s_hi_uN_m, r.mu_s_uN_m * (1 + rel), 1e-9);
+  EXPECT_GT(r.mu_s_hi_uN_m - r.mu_s_lo_uN_m, 2.0 * (plain.mu_s_hi_uN_m - plain.mu_s_lo_uN_m));
+}
+
 TEST(CellAggregator, FlagsTooFewFramesOffCentreAndUnsteadyCells) {
   MeasurementConfig c;
   c.min_frames = 10;

@@ -3,6 +3,7 @@
 // write the analytic demo one.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -69,7 +70,8 @@ int main(int argc, char** argv) {
       // surface is never extrapolated).
       std::FILE* out = grid_out.empty() ? stdout : std::fopen(grid_out.c_str(), "w");
       if (out == nullptr) throw std::runtime_error("--out " + grid_out + ": cannot be written (" + std::strerror(errno) + ")");
-      std::fprintf(out, "taylor_deformation,confinement,cell_capillary_number,velocity_ratio\n");
+      std::fprintf(out, "taylor_deformation,confinement,cell_capillary_number,velocity_ratio,"
+                        "taylor_orientation_sd,confinement_orientation_sd,orientation_correlation,orientation_relative_sd\n");
       std::size_t inside = 0;
       for (int j = 0; j < n_eps; ++j) {
         const double e = s.confinementMin() + (s.confinementMax() - s.confinementMin()) * j / (n_eps - 1);
@@ -78,9 +80,16 @@ int main(int argc, char** argv) {
           const auto g = s.cellCapillaryNumber(t, e);
           if (g.status == ps::LookupStatus::ok) {
             ++inside;
-            std::fprintf(out, "%.6f,%.6f,%.6g,%.6f\n", t, e, g.cell_capillary_number, g.velocity_ratio);
+            // The orientation spread's own share of the relative 1-sigma of Ca_cell (and of mu_s).
+            const double var = g.dca_dta * g.dca_dta * g.taylor_orientation_sd * g.taylor_orientation_sd +
+                               g.dca_deps * g.dca_deps * g.confinement_orientation_sd * g.confinement_orientation_sd +
+                               2.0 * g.dca_dta * g.dca_deps * g.orientation_correlation * g.taylor_orientation_sd *
+                                   g.confinement_orientation_sd;
+            const double rel = std::sqrt(std::max(var, 0.0)) / g.cell_capillary_number;
+            std::fprintf(out, "%.6f,%.6f,%.6g,%.6f,%.6f,%.6f,%.4f,%.5f\n", t, e, g.cell_capillary_number, g.velocity_ratio,
+                         g.taylor_orientation_sd, g.confinement_orientation_sd, g.orientation_correlation, rel);
           } else {
-            std::fprintf(out, "%.6f,%.6f,,\n", t, e);
+            std::fprintf(out, "%.6f,%.6f,,,,,,\n", t, e);
           }
         }
       }
@@ -95,8 +104,10 @@ int main(int argc, char** argv) {
       std::printf("Ta %.4f eps %.4f: outside the surface's domain\n", ta, eps);
       return 1;
     }
-    std::printf("Ta %.4f eps %.4f: Ca_cell %.6g  dCa/dTa %.6g  dCa/deps %.6g  U_cell/U %.4f\n", ta,
-                eps, q.cell_capillary_number, q.dca_dta, q.dca_deps, q.velocity_ratio);
+    std::printf("Ta %.4f eps %.4f: Ca_cell %.6g  dCa/dTa %.6g  dCa/deps %.6g  U_cell/U %.4f  "
+                "orientation sd Ta %.4f eps %.4f corr %+.2f\n",
+                ta, eps, q.cell_capillary_number, q.dca_dta, q.dca_deps, q.velocity_ratio, q.taylor_orientation_sd,
+                q.confinement_orientation_sd, q.orientation_correlation);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "parachute-surface: error: %s\n", e.what());

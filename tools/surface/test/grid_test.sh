@@ -10,7 +10,7 @@ mkdir -p "$out"
 fail() { echo "failed: $*"; exit 1; }
 "$tool" analytic --out "$out/analytic.h5" > /dev/null
 "$tool" grid "$out/analytic.h5" --n-ta 7 --n-eps 5 --out "$out/grid.csv" 2> "$out/grid.log"
-test "$(head -n 1 "$out/grid.csv")" = "taylor_deformation,confinement,cell_capillary_number,velocity_ratio" || fail "header"
+test "$(head -n 1 "$out/grid.csv")" = "taylor_deformation,confinement,cell_capillary_number,velocity_ratio,taylor_orientation_sd,confinement_orientation_sd,orientation_correlation,orientation_relative_sd" || fail "header"
 test "$(wc -l < "$out/grid.csv")" -eq 36 || fail "expected 35 rows and a header, got $(wc -l < "$out/grid.csv") lines"
 # A row with a value: the look-up at its (Ta, eps) (as printed, to 6 decimals) gives the same
 # Ca_cell to 1e-4.

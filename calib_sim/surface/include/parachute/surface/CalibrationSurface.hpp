@@ -11,6 +11,9 @@
 //   /nodes/<field>           [n_size][n_ca] doubles: confinement, taylor_deformation,
 //                            velocity_ratio, cell_capillary_number, steady_residual
 //   /nodes/steady            [n_size][n_ca] int8 (1 = reached steady state)
+//   /nodes/<field> (optional, together) taylor_orientation_sd, confinement_orientation_sd,
+//                            orientation_correlation: spread of Ta and eps over the angles at
+//                            which a cell can enter (absent: 0, a surface without the spread)
 //   /silhouettes (optional)  offsets [n_size*n_ca + 1] int64, xy_over_h [m][2] double:
 //                            projected steady outline per node, centroid-relative, in units of H
 //
@@ -49,6 +52,12 @@ struct SurfaceNode {
   double cell_capillary_number = 0.0; ///< Ca * U_cell / U
   double steady_residual = 0.0;       ///< max relative change of Ta, U_cell over the last transit
   bool steady = false;
+  /// How Ta and eps of this steady shape vary with the angle at which the cell entered (turned
+  /// about the channel axis; the camera cannot tell): standard deviations over the angles and
+  /// their correlation. Ta and eps above are the means over the angles. 0 where unknown.
+  double taylor_orientation_sd = 0.0;
+  double confinement_orientation_sd = 0.0;
+  double orientation_correlation = 0.0;  ///< in [-1, 1]
   std::vector<double> silhouette_xy_over_h;  ///< x0,y0,x1,y1,... (optional, may be empty)
 };
 
@@ -70,6 +79,12 @@ struct SurfaceLookup {
   double dca_dta = 0.0;                ///< local gradient, for uncertainty propagation
   double dca_deps = 0.0;
   double velocity_ratio = 0.0;         ///< U_cell / U at that point
+  /// The nodes' orientation spread (SurfaceNode) interpolated to that point: how far one cell's
+  /// Ta and eps may lie from the surface's orientation means. Add to the measurement's own
+  /// variances when propagating to Ca_cell.
+  double taylor_orientation_sd = 0.0;
+  double confinement_orientation_sd = 0.0;
+  double orientation_correlation = 0.0;
 };
 
 struct SurfaceForward {
@@ -136,6 +151,10 @@ class CalibrationSurface {
   std::vector<double> eps_axis_;
   std::vector<double> ca_cell_table_;
   std::vector<double> velocity_ratio_table_;
+  // The orientation spread, on the same table; empty when no node has one.
+  std::vector<double> taylor_sd_table_;
+  std::vector<double> confinement_sd_table_;
+  std::vector<double> correlation_table_;
 };
 
 }  // namespace parachute::surface

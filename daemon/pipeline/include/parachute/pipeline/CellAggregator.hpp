@@ -78,8 +78,9 @@ enum class ShearModulusOutcome : std::uint8_t { ok, outside_surface, no_velocity
 /// looks up Ca_cell at (r.ta_mean, r.eps_mean), sets r.ca_cell and mu_s = U_cell * eta / Ca_cell,
 /// and the 1-sigma interval [mu_s_lo, mu_s_hi] propagated from the standard errors of Ta, eps
 /// (r.*_sd / sqrt(r.frames_used)), the U_cell fit (r.u_cell_sd_mm_s) and, when `systematic` is
-/// given, the per-cell systematic shape scatter of the correction model, through the surface's
-/// local gradient. Outside the surface: sets kFlagOutsideSurface. Pure; never allocates.
+/// given, the per-cell systematic shape scatter of the correction model, and the surface's
+/// orientation spread at that point (SurfaceLookup: which way up the cell entered), through the
+/// surface's local gradient. Outside the surface: sets kFlagOutsideSurface. Pure; never allocates.
 ShearModulusOutcome measureShearModulus(results::CellResult& r, const surface::CalibrationSurface& surface,
                                         double viscosity_mPa_s,
                                         const ShapeCorrectionModel* systematic) noexcept;

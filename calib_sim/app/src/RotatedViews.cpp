@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "parachute/simapp/RotatedViews.hpp"
+
+#include <parachute/simapp/CaseConfig.hpp>
+#include <parachute/simapp/CaseSetup.hpp>
+#include <parachute/simapp/CaseSolvers.hpp>
+#include <parachute/simapp/RunOutput.hpp>
+
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace parachute::simapp {
+
+RotatedViews rotatedViews(SilhouetteMeter& meter, const double* x, const double* y, const double* z,
+                          std::size_t n_nodes, const int* triangles, std::size_t n_triangles, int n_angles) {
+  if (n_angles < 1) throw std::invalid_argument("rotatedViews: n_angles " + std::to_string(n_angles) + " < 1");
+  RotatedViews out;
+  std::vector<double> v(n_nodes);
+  for (int k = 0; k < n_angles; ++k) {
+    const double theta = std::numbers::pi * static_cast<double>(k) / n_angles;
+    const double c = std::cos(theta), s = std::sin(theta);
+    for (std::size_t i = 0; i < n_nodes; ++i) v[i] = c * y[i] + s * z[i];
+    const ProjectedShape view = meter.measure(x, v.data(), n_nodes, triangles, n_triangles);
+    out.angles_deg.push_back(180.0 * static_cast<double>(k) / n_angles);
+    out.taylor_deformation.push_back(view.taylor_deformation);
+    out.confinement.push_back(view.confinement);
+  }
+  return out;
+}
+
+RotatedViews rotatedViewsOfCase(const std::filesystem::path& case_dir, int n_angles) {
+  const auto case_file = case_dir / "case.toml";
+  const auto shape_file = case_dir / "final_shape.json";
+  if (!std::filesystem::exists(case_file)) throw CaseError("'" + case_file.string() + "' does not exist");
+  if (!std::filesystem::exists(shape_file)) throw CaseError("'" + shape_file.string() + "' does not exist");
+  const CaseSetup setup = makeSetup(loadCase(case_file));
+  const CaseConfig& c = setup.config;
+  if (c.kind != CaseKind::rbc_duct) throw CaseError("'" + case_file.string() + "' is not an rbc_duct case");
+  const nlohmann::json shape = readJson(shape_file);
+  const membrane::TriangleMesh mesh = restingDuctCell(setup);
+  const auto xr = shape.at("x_rel").get<std::vector<double>>();
+  auto ya = shape.at("y").get<std::vector<double>>();
+  auto za = shape.at("z").get<std::vector<double>>();
+  if (shape.value("resolution", 0) != c.resolution || xr.size() != mesh.nodeCount() || ya.size() != xr.size() ||
+      za.size() != xr.size()) {
+    throw CaseError("'" + shape_file.string() + "' has " + std::to_string(xr.size()) + " nodes at resolution " +
+                    std::to_string(shape.value("resolution", 0)) + "; its case.toml has " +
+                    std::to_string(mesh.nodeCount()) + " at " + std::to_string(c.resolution));
+  }
+  // Lattice units to um, about the duct's axis (where the two mirror planes of the cell meet).
+  const double dx_um = setup.units.dx_m() * 1e6;
+  const double axis_y = 0.5 * (setup.ny - 1), axis_z = 0.5 * (setup.nz - 1);
+  std::vector<double> xu(xr.size());
+  for (std::size_t i = 0; i < xr.size(); ++i) {
+    xu[i] = xr[i] * dx_um;
+    ya[i] = (ya[i] - axis_y) * dx_um;
+    za[i] = (za[i] - axis_z) * dx_um;
+  }
+  SilhouetteMeter meter(c.observables.pixel_size_um, c.channel.size_um, c.observables.subpixel_offsets,
+                        static_cast<unsigned>(c.observables.seed));
+  static_assert(sizeof(std::array<int, 3>) == 3 * sizeof(int));
+  return rotatedViews(meter, xu.data(), ya.data(), za.data(), xu.size(), mesh.triangles.front().data(),
+                                 mesh.triangleCount(), n_angles);
+}
+
+}  // namespace parachute::simapp
