@@ -74,6 +74,8 @@ struct CoupledSolver::Impl {
         ib(deltaKernelFromPoints(c.kernel_points)), nx(mesh.nodeCount()), ny(mesh.nodeCount()),
         nz(mesh.nodeCount()) {
     cfg.validate();
+    // The transfers run on the membrane's threads (bit-identical with any number).
+    ib.setThreads(model.threads());
     const std::size_t n = mesh.nodeCount();
     if (n == 0) throw std::invalid_argument("coupling: the membrane mesh is empty");
     if (n != model.nodeCount() || mesh.y.size() != n || mesh.z.size() != n)

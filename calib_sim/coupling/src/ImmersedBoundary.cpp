@@ -2,7 +2,14 @@
 #include <parachute/coupling/ImmersedBoundary.hpp>
 
 #include <algorithm>
+#include <limits>
+#include <stdexcept>
+#include <string>
 #include <type_traits>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
 
 namespace parachute::coupling {
 
@@ -111,16 +118,20 @@ inline void makeStencil(const LatticeShape& l, double x, double y, double z, Nod
 // The adjoint of interpolateNode: an image point's share goes, with its sign, to the fluid node
 // it mirrors (the rest of the force acts on the wall). Every lattice entry gets its terms in the
 // order (c, b, a) of the straightforward triple loop, so the sums are the same bit for bit.
+// Only the z planes whose offset lies in [oz_lo, oz_hi) are written (one thread's slab).
 template <int P>
 inline void spreadNode(const NodeStencil& s, double fx, double fy, double fz, double* __restrict gx,
-                       double* __restrict gy, double* __restrict gz) noexcept {
+                       double* __restrict gy, double* __restrict gz,
+                       std::int32_t oz_lo = std::numeric_limits<std::int32_t>::min(),
+                       std::int32_t oz_hi = std::numeric_limits<std::int32_t>::max()) noexcept {
   double wx[P];
   std::int32_t ox[P];
   for (int a = 0; a < P; ++a) {
     wx[a] = s.wx[a];
     ox[a] = s.ox[a];
   }
-  for (int c = 0; c < P; ++c)
+  for (int c = 0; c < P; ++c) {
+    if (s.oz[c] < oz_lo || s.oz[c] >= oz_hi) continue;
     for (int b = 0; b < P; ++b) {
       const double wyz = s.wy[b] * s.wz[c];  // with the image signs of both points
       const std::int32_t o = s.oy[b] + s.oz[c];
@@ -161,6 +172,7 @@ inline void spreadNode(const NodeStencil& s, double fx, double fy, double fz, do
         }
       }
     }
+  }
 }
 
 template <int P>
@@ -269,15 +281,22 @@ void ImmersedBoundary::interpolateVelocity(const lbm::FluidSolver& fluid, std::s
   });
 }
 
+void ImmersedBoundary::setThreads(int threads) {
+  if (threads < 1) throw std::invalid_argument("ImmersedBoundary: threads = " + std::to_string(threads) + " must be >= 1");
+  threads_ = threads;
+}
+
 void ImmersedBoundary::computeStencils(const lbm::FluidSolver& fluid, std::size_t n,
                                        const double* x, const double* y, const double* z,
                                        KernelStencils& out) const {
   const LatticeShape l = shapeOf(fluid);
   out.nodes.resize(n);
   NodeStencil* s = out.nodes.data();
+  const auto count = static_cast<std::ptrdiff_t>(n);
   withPoints(kernel_, [&](auto points) {
     constexpr int P = decltype(points)::value;
-    for (std::size_t k = 0; k < n; ++k) makeStencil<P>(l, x[k], y[k], z[k], s[k]);
+#pragma omp parallel for num_threads(threads_) schedule(static) if (threads_ > 1)
+    for (std::ptrdiff_t k = 0; k < count; ++k) makeStencil<P>(l, x[k], y[k], z[k], s[k]);
   });
 }
 
@@ -289,9 +308,27 @@ void ImmersedBoundary::spreadForces(lbm::FluidSolver& fluid, const KernelStencil
   double* gz = fluid.forceZ();
   const std::size_t n = stencils.nodes.size();
   const NodeStencil* s = stencils.nodes.data();
+  const LatticeShape l = shapeOf(fluid);
   withPoints(kernel_, [&](auto points) {
     constexpr int P = decltype(points)::value;
-    for (std::size_t k = 0; k < n; ++k) spreadNode<P>(s[k], fx[k], fy[k], fz[k], gx, gy, gz);
+    if (threads_ <= 1 || l.nz < 2 * threads_) {
+      for (std::size_t k = 0; k < n; ++k) spreadNode<P>(s[k], fx[k], fy[k], fz[k], gx, gy, gz);
+      return;
+    }
+    // Slabs of z planes, one per thread: no two threads write one lattice entry, and each
+    // entry's terms arrive in the serial order.
+#pragma omp parallel num_threads(threads_)
+    {
+#if defined(_OPENMP)
+      const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+#else
+      const int t = 0, nt = 1;
+#endif
+      const auto lo = static_cast<std::int32_t>(l.nz * t / nt) * l.stride_z;
+      const auto hi = t + 1 == nt ? std::numeric_limits<std::int32_t>::max()
+                                  : static_cast<std::int32_t>(l.nz * (t + 1) / nt) * l.stride_z;
+      for (std::size_t k = 0; k < n; ++k) spreadNode<P>(s[k], fx[k], fy[k], fz[k], gx, gy, gz, t == 0 ? std::numeric_limits<std::int32_t>::min() : lo, hi);
+    }
   });
 }
 
@@ -302,11 +339,12 @@ void ImmersedBoundary::interpolateVelocity(const lbm::FluidSolver& fluid,
   const double* vx = fluid.velocityXField();
   const double* vy = fluid.velocityYField();
   const double* vz = fluid.velocityZField();
-  const std::size_t n = stencils.nodes.size();
+  const auto count = static_cast<std::ptrdiff_t>(stencils.nodes.size());
   const NodeStencil* s = stencils.nodes.data();
   withPoints(kernel_, [&](auto points) {
     constexpr int P = decltype(points)::value;
-    for (std::size_t k = 0; k < n; ++k) interpolateNode<P>(s[k], l, vx, vy, vz, ux[k], uy[k], uz[k]);
+#pragma omp parallel for num_threads(threads_) schedule(static) if (threads_ > 1)
+    for (std::ptrdiff_t k = 0; k < count; ++k) interpolateNode<P>(s[k], l, vx, vy, vz, ux[k], uy[k], uz[k]);
   });
 }
 

@@ -271,3 +271,57 @@ TEST(ImmersedBoundary, PrecomputedStencilsGiveBitIdenticalSpreadingAndInterpolat
     }
   }
 }
+
+TEST(ImmersedBoundary, TransfersOnSeveralThreadsGiveTheBitsOfOneThread) {
+  // The coupled step's transfers run on the membrane's threads: spreading splits the lattice
+  // into slabs of z planes, one per thread. Many nodes share lattice entries here, straddle the
+  // slab boundaries and reach beyond the walls, so a term added out of order, twice or not at
+  // all changes some bits.
+  for (const auto g : {lbm::Geometry::duct, lbm::Geometry::shear_planes, lbm::Geometry::periodic}) {
+    auto c = box(g, 10);
+    c.body_force_x = 1e-4;
+    if (g == lbm::Geometry::shear_planes) c.wall_velocity = 0.01;
+    lbm::FluidSolver fluid(c), serial_fluid(c);
+    for (int s = 0; s < 20; ++s) {
+      fluid.step();
+      serial_fluid.step();
+    }
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> pos(-0.49, 9.49), unwrapped(-25.0, 35.0), force(-1.0, 1.0);
+    const std::size_t n = 400;
+    std::vector<double> x(n), y(n), z(n), fx(n), fy(n), fz(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      x[k] = unwrapped(rng);
+      y[k] = pos(rng);
+      z[k] = k % 5 == 0 ? 4.5 + 0.01 * static_cast<double>(k % 7) : pos(rng);  // on the 2-slab boundary
+      fx[k] = force(rng);
+      fy[k] = force(rng);
+      fz[k] = force(rng);
+    }
+    const ImmersedBoundary serial(DeltaKernel::four_point);
+    coupling::KernelStencils s1;
+    serial.computeStencils(serial_fluid, n, x.data(), y.data(), z.data(), s1);
+    std::vector<double> u1(3 * n);
+    serial.interpolateVelocity(serial_fluid, s1, u1.data(), u1.data() + n, u1.data() + 2 * n);
+    serial_fluid.clearForce();
+    serial.spreadForces(serial_fluid, s1, fx.data(), fy.data(), fz.data());
+    for (const int threads : {2, 3, 5}) {
+      ImmersedBoundary ib(DeltaKernel::four_point);
+      ib.setThreads(threads);
+      coupling::KernelStencils s2;
+      ib.computeStencils(fluid, n, x.data(), y.data(), z.data(), s2);
+      std::vector<double> u2(3 * n);
+      ib.interpolateVelocity(fluid, s2, u2.data(), u2.data() + n, u2.data() + 2 * n);
+      for (std::size_t k = 0; k < 3 * n; ++k) ASSERT_EQ(u1[k], u2[k]) << threads << " threads, entry " << k;
+      fluid.clearForce();
+      ib.spreadForces(fluid, s2, fx.data(), fy.data(), fz.data());
+      for (std::size_t m = 0; m < fluid.fieldSize(); ++m) {
+        ASSERT_EQ(serial_fluid.forceX()[m], fluid.forceX()[m]) << threads << " threads, field index " << m;
+        ASSERT_EQ(serial_fluid.forceY()[m], fluid.forceY()[m]) << threads << " threads, field index " << m;
+        ASSERT_EQ(serial_fluid.forceZ()[m], fluid.forceZ()[m]) << threads << " threads, field index " << m;
+      }
+    }
+  }
+  ImmersedBoundary ib(DeltaKernel::four_point);
+  EXPECT_THROW(ib.setThreads(0), std::invalid_argument);
+}

@@ -17,7 +17,9 @@
 // Node positions are unwrapped along x (a cell that has travelled 3 box lengths has x ~ 3 nx);
 // the lattice wraps them. step() allocates nothing and never throws; health() tells whether
 // the membrane is still sound, so the driver can stop with an error naming the step.
-// Not thread-safe per object (the fluid step uses OpenMP internally).
+// Not thread-safe per object. The fluid step uses its LatticeConfig::threads; the membrane
+// forces and the immersed-boundary transfers use the MembraneModel's setThreads() (the
+// same bits with any number of threads).
 
 #include <parachute/coupling/DeltaKernel.hpp>
 #include <parachute/lbm/FluidSolver.hpp>

@@ -20,7 +20,11 @@
 // The results are bit-identical to the overloads taking positions.
 //
 // Not thread-safe per object; no allocation after construction (computeStencils() allocates
-// only when a KernelStencils grows). Loops over nodes are serial.
+// only when a KernelStencils grows). The overloads taking positions loop over the nodes on the
+// calling thread; the three taking KernelStencils (the coupled step's) use setThreads() OpenMP
+// threads and give the same bits with any number: stencils and interpolation are per node, and
+// spreading splits the lattice into slabs of z planes, one per thread, each thread adding its
+// slab's terms in the serial order (node by node, then c, b, a).
 
 #include <parachute/coupling/DeltaKernel.hpp>
 #include <parachute/lbm/FluidSolver.hpp>
@@ -55,6 +59,11 @@ class ImmersedBoundary {
 
   DeltaKernel kernel() const noexcept { return kernel_; }
 
+  /// OpenMP threads for the KernelStencils overloads (1 = the calling thread only; more than one
+  /// needs an OpenMP build, else it runs serially). Throws std::invalid_argument if threads < 1.
+  void setThreads(int threads);
+  int threads() const noexcept { return threads_; }
+
   /// Adds the spread force density of n nodes at (x, y, z) with forces (fx, fy, fz) to the
   /// fluid's per-node force field (it does not clear it first). Memory-safe for any position:
   /// a node more than a spacing beyond a wall, or non-finite, is clamped onto the lattice (a
@@ -82,6 +91,7 @@ class ImmersedBoundary {
 
  private:
   DeltaKernel kernel_;
+  int threads_ = 1;
 };
 
 }  // namespace parachute::coupling
