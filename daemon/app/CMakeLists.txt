@@ -21,6 +21,8 @@ if(TARGET parachute_cameras)
   target_compile_definitions(parachuted PRIVATE PARACHUTE_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
   install(TARGETS parachuted RUNTIME DESTINATION bin)
   install(FILES parachuted.toml DESTINATION share/parachute)
+  # The shipped calibration surface, where the daemon's dataDirs() looks for "default".
+  install(FILES ${PROJECT_SOURCE_DIR}/data/surfaces/default.h5 DESTINATION share/parachute/surfaces OPTIONAL)
 else()
   message(STATUS "parachuted skipped: camera factory (parachute::cameras) is not there yet")
 endif()

@@ -40,6 +40,11 @@ if(PARACHUTE_WITH_MPI AND PARACHUTE_MPIRUN)
                        FIXTURES_REQUIRED tiny_mpi_sweep SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()
 
+# ship_surface.sh refuses an unfinished sweep and leaves the file it would replace alone.
+add_test(NAME parachute_sim.ShipSurfaceRefusesAnUnfinishedSweep
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ship_surface_test.sh ${CMAKE_CURRENT_SOURCE_DIR}/../scripts/ship_surface.sh
+                 ${CMAKE_CURRENT_SOURCE_DIR}/../../sweeps/default ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/ship_surface)
+
 # Validation (label validation): re-simulation of two shipped surface nodes (minutes) and the
 # rbc_duct resolution/mesh convergence (hours).
 add_executable(parachute_sim_app_validation ResimulationValidation.cpp ConvergenceValidation.cpp)

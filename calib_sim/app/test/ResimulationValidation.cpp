@@ -5,6 +5,7 @@
 // the initial state the sweep used.
 #include <parachute/simapp/CaseRunner.hpp>
 #include <parachute/simapp/CaseSetup.hpp>
+#include <parachute/simapp/SurfaceBuilder.hpp>
 #include <parachute/surface/CalibrationSurface.hpp>
 
 #include <gtest/gtest.h>
@@ -52,10 +53,8 @@ void resimulate(std::size_t size_index, std::size_t ca_index) {
   o.snapshots = false;
   const auto s = runCase(makeSetup(config), out, o);
   ASSERT_TRUE(s.at("steady").get<bool>());
-  // The node holds the mean of the two views (SurfaceBuilder) where the summary has both.
-  const double ta = s.contains("taylor_deformation_xz")
-                        ? 0.5 * (s.at("taylor_deformation").get<double>() + s.at("taylor_deformation_xz").get<double>())
-                        : s.at("taylor_deformation").get<double>();
+  // The node's Ta as the surface builder takes it from a summary (the mean of the two views).
+  const double ta = nodeShapeOf(s).taylor_deformation;
   EXPECT_NEAR(ta / node.taylor_deformation, 1.0, 0.01);
   EXPECT_NEAR(s.at("velocity_ratio").get<double>() / node.velocity_ratio, 1.0, 0.01);
   fs::remove_all(out);

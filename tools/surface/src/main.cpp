@@ -61,6 +61,16 @@ int main(int argc, char** argv) {
       std::printf("steady nodes      %zu of %zu\n", steady, s.nodes().size());
       std::printf("table box         Ta in [%.4f, %.4f], eps in [%.4f, %.4f]\n", s.taylorMin(),
                   s.taylorMax(), s.confinementMin(), s.confinementMax());
+      double ta_sd_max = 0.0, eps_sd_max = 0.0;
+      for (const auto& n : s.nodes()) {
+        if (!n.steady) continue;
+        ta_sd_max = std::max(ta_sd_max, n.taylor_orientation_sd);
+        eps_sd_max = std::max(eps_sd_max, n.confinement_orientation_sd);
+      }
+      if (ta_sd_max > 0.0 || eps_sd_max > 0.0)
+        std::printf("orientation       spread of the steady nodes up to %.4f in Ta, %.4f in eps\n", ta_sd_max, eps_sd_max);
+      else
+        std::printf("orientation       no spread recorded\n");
       std::printf("description       %s\n", p.description.c_str());
       for (const auto& w : s.warnings()) std::printf("warning           %s\n", w.c_str());
       return 0;
