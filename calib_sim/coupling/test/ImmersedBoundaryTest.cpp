@@ -22,6 +22,16 @@ lbm::LatticeConfig box(lbm::Geometry g, int n = 16) {
   c.threads = 1;
   return c;
 }
+// A 10^3 lattice of geometry g with a flow in it (20 steps of a body force; the walls of
+// shear_planes moving), so that interpolation has something to see.
+lbm::FluidSolver flowingBox(lbm::Geometry g) {
+  auto c = box(g, 10);
+  c.body_force_x = 1e-4;
+  if (g == lbm::Geometry::shear_planes) c.wall_velocity = 0.01;
+  lbm::FluidSolver f(c);
+  for (int s = 0; s < 20; ++s) f.step();
+  return f;
+}
 }  // namespace
 
 class SpreadingConservation : public ::testing::TestWithParam<int> {};
@@ -231,14 +241,7 @@ TEST(ImmersedBoundary, PrecomputedStencilsGiveBitIdenticalSpreadingAndInterpolat
   // next to walls and across the periodic boundary.
   for (const auto g : {lbm::Geometry::duct, lbm::Geometry::shear_planes, lbm::Geometry::periodic}) {
     for (const int points : {2, 3, 4}) {
-      auto c = box(g, 10);
-      c.body_force_x = 1e-4;
-      if (g == lbm::Geometry::shear_planes) c.wall_velocity = 0.01;
-      lbm::FluidSolver a(c), b(c);
-      for (int s = 0; s < 20; ++s) {
-        a.step();
-        b.step();
-      }
+      lbm::FluidSolver a = flowingBox(g), b = flowingBox(g);
       const ImmersedBoundary ib(coupling::deltaKernelFromPoints(points));
       std::mt19937 rng(11);
       std::uniform_real_distribution<double> pos(-0.49, 9.49), unwrapped(-25.0, 35.0), force(-1.0, 1.0);
@@ -278,14 +281,7 @@ TEST(ImmersedBoundary, TransfersOnSeveralThreadsGiveTheBitsOfOneThread) {
   // slab boundaries and reach beyond the walls, so a term added out of order, twice or not at
   // all changes some bits.
   for (const auto g : {lbm::Geometry::duct, lbm::Geometry::shear_planes, lbm::Geometry::periodic}) {
-    auto c = box(g, 10);
-    c.body_force_x = 1e-4;
-    if (g == lbm::Geometry::shear_planes) c.wall_velocity = 0.01;
-    lbm::FluidSolver fluid(c), serial_fluid(c);
-    for (int s = 0; s < 20; ++s) {
-      fluid.step();
-      serial_fluid.step();
-    }
+    lbm::FluidSolver fluid = flowingBox(g), serial_fluid = flowingBox(g);
     std::mt19937 rng(5);
     std::uniform_real_distribution<double> pos(-0.49, 9.49), unwrapped(-25.0, 35.0), force(-1.0, 1.0);
     const std::size_t n = 400;
