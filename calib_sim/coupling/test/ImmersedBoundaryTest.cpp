@@ -32,6 +32,24 @@ lbm::FluidSolver flowingBox(lbm::Geometry g) {
   for (int s = 0; s < 20; ++s) f.step();
   return f;
 }
+// n nodes in flowingBox()'s lattice: x unwrapped over several periods, forces in [-1, 1), y and
+// z from place(k, draw) where draw() is uniform over the box (walls at -1/2 and 9.5).
+struct RandomNodes {
+  std::vector<double> x, y, z, fx, fy, fz;
+  template <class Place>
+  RandomNodes(std::size_t n, unsigned seed, Place place) : x(n), y(n), z(n), fx(n), fy(n), fz(n) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> pos(-0.49, 9.49), unwrapped(-25.0, 35.0), force(-1.0, 1.0);
+    const auto draw = [&] { return pos(rng); };
+    for (std::size_t k = 0; k < n; ++k) {
+      x[k] = unwrapped(rng);
+      place(k, draw, y[k], z[k]);
+      fx[k] = force(rng);
+      fy[k] = force(rng);
+      fz[k] = force(rng);
+    }
+  }
+};
 }  // namespace
 
 class SpreadingConservation : public ::testing::TestWithParam<int> {};
@@ -243,18 +261,11 @@ TEST(ImmersedBoundary, PrecomputedStencilsGiveBitIdenticalSpreadingAndInterpolat
     for (const int points : {2, 3, 4}) {
       lbm::FluidSolver a = flowingBox(g), b = flowingBox(g);
       const ImmersedBoundary ib(coupling::deltaKernelFromPoints(points));
-      std::mt19937 rng(11);
-      std::uniform_real_distribution<double> pos(-0.49, 9.49), unwrapped(-25.0, 35.0), force(-1.0, 1.0);
       const std::size_t n = 60;
-      std::vector<double> x(n), y(n), z(n), fx(n), fy(n), fz(n);
-      for (std::size_t k = 0; k < n; ++k) {
-        x[k] = unwrapped(rng);
-        y[k] = k % 3 == 0 ? (k % 2 ? 0.05 : 8.9) : pos(rng);
-        z[k] = k % 3 == 1 ? (k % 2 ? -0.4 : 9.3) : pos(rng);
-        fx[k] = force(rng);
-        fy[k] = force(rng);
-        fz[k] = force(rng);
-      }
+      auto [x, y, z, fx, fy, fz] = RandomNodes(n, 11, [](std::size_t k, auto draw, double& yk, double& zk) {
+        yk = k % 3 == 0 ? (k % 2 ? 0.05 : 8.9) : draw();  // next to the walls, and beyond them
+        zk = k % 3 == 1 ? (k % 2 ? -0.4 : 9.3) : draw();
+      });
       coupling::KernelStencils stencils;
       ib.computeStencils(a, n, x.data(), y.data(), z.data(), stencils);
       ASSERT_EQ(stencils.nodes.size(), n);
@@ -282,18 +293,11 @@ TEST(ImmersedBoundary, TransfersOnSeveralThreadsGiveTheBitsOfOneThread) {
   // all changes some bits.
   for (const auto g : {lbm::Geometry::duct, lbm::Geometry::shear_planes, lbm::Geometry::periodic}) {
     lbm::FluidSolver fluid = flowingBox(g), serial_fluid = flowingBox(g);
-    std::mt19937 rng(5);
-    std::uniform_real_distribution<double> pos(-0.49, 9.49), unwrapped(-25.0, 35.0), force(-1.0, 1.0);
     const std::size_t n = 400;
-    std::vector<double> x(n), y(n), z(n), fx(n), fy(n), fz(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      x[k] = unwrapped(rng);
-      y[k] = pos(rng);
-      z[k] = k % 5 == 0 ? 4.5 + 0.01 * static_cast<double>(k % 7) : pos(rng);  // on the 2-slab boundary
-      fx[k] = force(rng);
-      fy[k] = force(rng);
-      fz[k] = force(rng);
-    }
+    auto [x, y, z, fx, fy, fz] = RandomNodes(n, 5, [](std::size_t k, auto draw, double& yk, double& zk) {
+      yk = draw();
+      zk = k % 5 == 0 ? 4.5 + 0.01 * static_cast<double>(k % 7) : draw();  // on the 2-slab boundary
+    });
     const ImmersedBoundary serial(DeltaKernel::four_point);
     coupling::KernelStencils s1;
     serial.computeStencils(serial_fluid, n, x.data(), y.data(), z.data(), s1);
