@@ -1,14 +1,18 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Software version and git commit, baked into a generated header for provenance records.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-                WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-                OUTPUT_VARIABLE PARACHUTE_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT PARACHUTE_GIT_COMMIT)
-  set(PARACHUTE_GIT_COMMIT "unknown")
-endif()
-configure_file(${CMAKE_CURRENT_LIST_DIR}/Version.hpp.in
-               ${CMAKE_BINARY_DIR}/generated/parachute/Version.hpp @ONLY)
+# Software version and git commit, baked into a generated header for provenance records. The
+# commit is read again at every build (WriteVersionHeader.cmake), not only when CMake
+# configures, so a binary never records the commit of an earlier configure.
+set(PARACHUTE_VERSION_HEADER ${CMAKE_BINARY_DIR}/generated/parachute/Version.hpp)
+set(parachute_version_args -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DTEMPLATE=${CMAKE_CURRENT_LIST_DIR}/Version.hpp.in
+    -DOUT=${PARACHUTE_VERSION_HEADER} -DPROJECT_VERSION=${PROJECT_VERSION})
+# Once now, so that the header exists before the first build.
+execute_process(COMMAND ${CMAKE_COMMAND} ${parachute_version_args} -P ${CMAKE_CURRENT_LIST_DIR}/WriteVersionHeader.cmake)
+add_custom_target(parachute_version_header
+                  COMMAND ${CMAKE_COMMAND} ${parachute_version_args} -P ${CMAKE_CURRENT_LIST_DIR}/WriteVersionHeader.cmake
+                  BYPRODUCTS ${PARACHUTE_VERSION_HEADER}
+                  VERBATIM)
 add_library(parachute_version INTERFACE)
 add_library(parachute::version ALIAS parachute_version)
 target_include_directories(parachute_version INTERFACE ${CMAKE_BINARY_DIR}/generated)
+# Every target that links parachute::version builds after the header is refreshed.
+add_dependencies(parachute_version parachute_version_header)

@@ -140,6 +140,10 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incompl
     record["wall_seconds"] = s.value("wall_seconds", 0.0);
     record["mlups"] = s.value("mlups", 0.0);
     record["git_commit"] = s.value("git_commit", std::string());
+    // Pieces: the first run and each --extend-unsteady continuation; restarts: a piece killed
+    // and resumed from its progress shape (the fluid starts again from rest each time).
+    record["pieces"] = s.value("earlier_runs", nlohmann::json::array()).size() + 1;
+    record["restarts"] = s.value("resumed", nlohmann::json::array()).size();
     node_records.push_back(record);
   }
   if (report) {

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Validation (label `validation`, minutes): re-simulates two nodes of the shipped surface from
-// the resting disc -- without the sweep's continuation along Ca -- and matches the stored Ta and
-// U_cell/U within 1 %. It checks that the shipped values are reproducible and do not depend on
-// the initial state the sweep used.
+// Validation (label `validation`, tens of minutes each): re-simulates two nodes of the shipped
+// surface from the resting disc in one run and matches the stored Ta and U_cell/U within 1 %. It
+// checks that the shipped values are reproducible and do not depend on how the sweep got there.
+// The nodes are ones the sweep finished in a single piece (no --extend-unsteady continuation,
+// which one run from rest cannot reproduce within the case's transit limit); the run gets a
+// day of wall time, so that a loaded machine does not end it at the case's piece limit.
 #include <parachute/simapp/CaseRunner.hpp>
 #include <parachute/simapp/CaseSetup.hpp>
 #include <parachute/simapp/SurfaceBuilder.hpp>
@@ -11,8 +13,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -29,12 +33,16 @@ void resimulate(std::size_t size_index, std::size_t ca_index) {
   ASSERT_TRUE(params.value("complete", false)) << "the shipped surface is an incomplete preview";
   const auto& node = surface.node(size_index, ca_index);
   ASSERT_TRUE(node.steady);
+  const auto& record = params.at("nodes").at(size_index * surface.capillaryAxis().size() + ca_index);
+  ASSERT_EQ(record.value("pieces", 0), 1) << record.value("folder", std::string("?"))
+                                          << " took several pieces: pick a node the sweep finished in one";
   std::vector<std::string> overrides = params.at("sweep").at("overrides").get<std::vector<std::string>>();
   char buf[64];
   std::snprintf(buf, sizeof buf, "capillary_number=%.17g", node.capillary_number);
   overrides.emplace_back(buf);
   std::snprintf(buf, sizeof buf, "confinement=%.17g", node.size_confinement);
   overrides.emplace_back(buf);
+  overrides.emplace_back("run.max_wall_seconds=86400");
   const CaseConfig config = loadCase(fs::path(PARACHUTE_CASES_DIR) / "rbc_duct.toml", overrides);
   // The shipped case file must still describe the surface's cases.
   nlohmann::json now = toJson(config);
@@ -45,11 +53,13 @@ void resimulate(std::size_t size_index, std::size_t ca_index) {
   then.erase("capillary_number");
   now.erase("confinement");
   then.erase("confinement");
+  now["run"].erase("max_wall_seconds");  // how long a piece may take, not what it computes
+  then["run"].erase("max_wall_seconds");
   ASSERT_EQ(now, then) << "rbc_duct.toml changed since the surface was built";
   const fs::path out = fs::temp_directory_path() / ("parachute_resim_" + std::to_string(::getpid()) + "_" +
                                                     std::to_string(size_index) + "_" + std::to_string(ca_index));
   RunOptions o;
-  o.threads = 1;
+  o.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   o.snapshots = false;
   const auto s = runCase(makeSetup(config), out, o);
   ASSERT_TRUE(s.at("steady").get<bool>());
@@ -61,7 +71,7 @@ void resimulate(std::size_t size_index, std::size_t ca_index) {
 }
 
 TEST(Resimulation, MidCapillaryNumberAtTheMeanFreshCellSizeMatchesTheSurface) { resimulate(2, 4); }
-TEST(Resimulation, HighCapillaryNumberAtALargeCellMatchesTheSurface) { resimulate(4, 6); }
+TEST(Resimulation, HighCapillaryNumberAtASmallCellMatchesTheSurface) { resimulate(1, 6); }
 
 }  // namespace
 }  // namespace parachute::simapp

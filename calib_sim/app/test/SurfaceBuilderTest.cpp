@@ -111,6 +111,20 @@ TEST(SurfaceBuilder, AveragesTheTwoViewsWhereTheSummaryHasBoth) {
   EXPECT_EQ(surf.node(1, 1).orientation_correlation, 0.0);
 }
 
+TEST(SurfaceBuilder, RecordsHowManyPiecesAndRestartsEachNodeTook) {
+  // The re-simulation test may only pick a node that one run from rest reproduces.
+  FakeSweep f("surface_pieces");
+  auto s = readJson(f.dir / "case-0003" / "summary.json");
+  s["earlier_runs"] = nlohmann::json::array({{{"steps", 500}}, {{"steps", 400}}});
+  s["resumed"] = nlohmann::json::array({{{"transits", 2.0}}});
+  writeJsonAtomically(f.dir / "case-0003" / "summary.json", s);
+  const auto nodes = nlohmann::json::parse(buildSurface(f.dir, false).provenance().parameters_json)["nodes"];
+  EXPECT_EQ(nodes[3]["pieces"].get<int>(), 3);
+  EXPECT_EQ(nodes[3]["restarts"].get<int>(), 1);
+  EXPECT_EQ(nodes[4]["pieces"].get<int>(), 1);
+  EXPECT_EQ(nodes[4]["restarts"].get<int>(), 0);
+}
+
 TEST(SurfaceBuilder, ViewsOfAShippedCaseTurnedByZeroAndNinetyDegreesAreTheRunsOwnTwoViews) {
   // A finished case of the committed sweep: its final shape, measured again turned about the
   // channel axis, reproduces the x-y and x-z views its summary recorded during the run.
