@@ -79,6 +79,7 @@ SweepProgress readSweepProgress(const fs::path& dir) {
                 : steadyUnderTheDuctCriterion(record) ? CaseState::steady
                                                       : CaseState::unsteady;
       p.transits = numberOr(record, "transits_total", earlier_transits + numberOr(record, "transits", 0.0));
+      if (p.state == CaseState::unsteady) p.stop_reason = record.value("stop_reason", std::string());
     } else if (fs::exists(case_dir / kProgressShapeFile)) {
       record = readOrThrow(case_dir / kProgressShapeFile);
       p.state = CaseState::in_progress;
@@ -103,8 +104,8 @@ SweepProgress readSweepProgress(const fs::path& dir) {
 std::vector<std::string> describeSweepProgress(const SweepProgress& s) {
   std::vector<std::string> lines;
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%-10s %8s %6s  %-12s %6s %8s %7s %7s %9s %9s  %s", "case", "Ca", "size", "state",
-                "pieces", "transits", "Ta", "eps", "U_cell/U", "residual", "progress written");
+  std::snprintf(buf, sizeof buf, "%-10s %8s %6s  %-12s %6s %8s %7s %7s %9s %9s  %-10s %s", "case", "Ca", "size",
+                "state", "pieces", "transits", "Ta", "eps", "U_cell/U", "residual", "stopped by", "progress written");
   lines.emplace_back(buf);
   auto num = [](double v, const char* f) {
     char b[32];
@@ -112,13 +113,22 @@ std::vector<std::string> describeSweepProgress(const SweepProgress& s) {
     else std::snprintf(b, sizeof b, "-");
     return std::string(b);
   };
+  // An unsteady piece ended at one of the case's limits: the transits (still relaxing) or the
+  // wall time (the machine was slow or the rank stopped; the piece may be short of its transits).
+  auto stoppedBy = [](const std::string& reason) -> std::string {
+    if (reason == "max_transits") return "transits";
+    if (reason == "max_wall_seconds") return "wall time";
+    if (reason == "max_steps") return "steps";
+    return reason.empty() ? "" : reason;
+  };
   for (const auto& c : s.cases) {
     const bool started = c.state != CaseState::not_started;
-    std::snprintf(buf, sizeof buf, "%-10s %8.4g %6.3g  %-12s %6s %8s %7s %7s %9s %9s  %s", c.folder.c_str(),
+    std::snprintf(buf, sizeof buf, "%-10s %8.4g %6.3g  %-12s %6s %8s %7s %7s %9s %9s  %-10s %s", c.folder.c_str(),
                   c.capillary_number, c.size_confinement, toString(c.state),
                   started ? std::to_string(c.pieces).c_str() : "-", started ? num(c.transits, "%.1f").c_str() : "-",
                   num(c.taylor_deformation, "%.4f").c_str(), num(c.confinement, "%.4f").c_str(),
-                  num(c.velocity_ratio, "%.4f").c_str(), num(c.residual, "%.1e").c_str(), c.written_utc.c_str());
+                  num(c.velocity_ratio, "%.4f").c_str(), num(c.residual, "%.1e").c_str(),
+                  stoppedBy(c.stop_reason).c_str(), c.written_utc.c_str());
     lines.emplace_back(buf);
   }
   const int total = static_cast<int>(s.cases.size());

@@ -42,6 +42,7 @@ struct SweepFolder {
     unsteady["steady"] = false;
     unsteady["transits"] = 60.0;
     unsteady["residual"] = 2e-3;
+    unsteady["stop_reason"] = "max_wall_seconds";
     writeJsonAtomically(dir / "case-0001" / "summary.json", unsteady);
     writeJsonAtomically(dir / "case-0002" / "summary.json", {{"status", "diverged"}, {"steady", false}});
     writeJsonAtomically(dir / "case-0003" / kProgressShapeFile,
@@ -66,6 +67,8 @@ TEST(SweepStatus, TellsEachCasesStateFromTheFolderAlone) {
   EXPECT_EQ(p.cases[0].pieces, 1);
   EXPECT_EQ(p.cases[1].state, CaseState::unsteady);
   EXPECT_DOUBLE_EQ(p.cases[1].transits, 60.0);
+  EXPECT_EQ(p.cases[1].stop_reason, "max_wall_seconds");
+  EXPECT_EQ(p.cases[0].stop_reason, "");
   EXPECT_EQ(p.cases[2].state, CaseState::diverged);
   EXPECT_TRUE(std::isnan(p.cases[2].taylor_deformation));
   EXPECT_EQ(p.cases[3].state, CaseState::in_progress);
@@ -83,6 +86,8 @@ TEST(SweepStatus, TellsEachCasesStateFromTheFolderAlone) {
   EXPECT_NE(lines.back().find("1 steady, 1 unsteady"), std::string::npos) << lines.back();
   EXPECT_NE(lines.back().find("2 in progress, 1 not started"), std::string::npos) << lines.back();
   EXPECT_NE(lines[1].find("0.2200"), std::string::npos) << lines[1];
+  EXPECT_NE(lines[2].find("wall time"), std::string::npos) << lines[2];
+  EXPECT_EQ(lines[1].find("wall time"), std::string::npos) << lines[1];
 }
 
 TEST(SweepStatus, AFolderWithoutSweepJsonIsAnErrorNamingIt) {

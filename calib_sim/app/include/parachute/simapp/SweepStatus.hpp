@@ -35,6 +35,9 @@ struct CaseProgress {
   double velocity_ratio = 0;
   double residual = 0;            ///< of the latest piece; NaN where not known
   std::string written_utc;        ///< in progress: when the progress shape was written
+  /// Unsteady: what ended the latest piece, as summary.json's stop_reason names it
+  /// ("max_transits", "max_wall_seconds", "max_steps"); empty otherwise.
+  std::string stop_reason;
 };
 
 struct SweepProgress {
