@@ -34,8 +34,14 @@ NodeShape nodeShapeOf(const nlohmann::json& r) {
   out.confinement = r.contains("confinement") ? r.at("confinement").get<double>() : nan;
   if (r.contains("taylor_deformation_xz") && r.contains("confinement_xz")) {
     out.two_views = true;
-    out.taylor_deformation = 0.5 * (out.taylor_deformation + r.at("taylor_deformation_xz").get<double>());
-    out.confinement = 0.5 * (out.confinement + r.at("confinement_xz").get<double>());
+    const double ta_xy = out.taylor_deformation, ta_xz = r.at("taylor_deformation_xz").get<double>();
+    const double eps_xy = out.confinement, eps_xz = r.at("confinement_xz").get<double>();
+    out.taylor_deformation = 0.5 * (ta_xy + ta_xz);
+    out.confinement = 0.5 * (eps_xy + eps_xz);
+    out.taylor_orientation_sd = 0.5 * std::fabs(ta_xy - ta_xz);
+    out.confinement_orientation_sd = 0.5 * std::fabs(eps_xy - eps_xz);
+    if (out.taylor_orientation_sd > 0.0 && out.confinement_orientation_sd > 0.0)
+      out.orientation_correlation = (ta_xy - ta_xz) * (eps_xy - eps_xz) > 0.0 ? 1.0 : -1.0;
   }
   return out;
 }
@@ -106,18 +112,14 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incompl
     const NodeShape shape = nodeShapeOf(s);
     node.taylor_deformation = shape.taylor_deformation;
     node.confinement = shape.confinement;
+    node.taylor_orientation_sd = shape.taylor_orientation_sd;
+    node.confinement_orientation_sd = shape.confinement_orientation_sd;
+    node.orientation_correlation = shape.orientation_correlation;
     if (shape.two_views) {
-      const double ta_xy = s.at("taylor_deformation").get<double>(), ta_xz = s["taylor_deformation_xz"].get<double>();
-      const double eps_xy = s.at("confinement").get<double>(), eps_xz = s["confinement_xz"].get<double>();
-      record["taylor_deformation_xy"] = ta_xy;
-      record["taylor_deformation_xz"] = ta_xz;
-      record["confinement_xy"] = eps_xy;
-      record["confinement_xz"] = eps_xz;
-      node.taylor_orientation_sd = 0.5 * std::fabs(ta_xy - ta_xz);
-      node.confinement_orientation_sd = 0.5 * std::fabs(eps_xy - eps_xz);
-      node.orientation_correlation = node.taylor_orientation_sd > 0.0 && node.confinement_orientation_sd > 0.0
-                                         ? ((ta_xy - ta_xz) * (eps_xy - eps_xz) > 0.0 ? 1.0 : -1.0)
-                                         : 0.0;
+      record["taylor_deformation_xy"] = s.at("taylor_deformation").get<double>();
+      record["taylor_deformation_xz"] = s["taylor_deformation_xz"].get<double>();
+      record["confinement_xy"] = s.at("confinement").get<double>();
+      record["confinement_xz"] = s["confinement_xz"].get<double>();
       record["taylor_orientation_sd"] = node.taylor_orientation_sd;
       record["confinement_orientation_sd"] = node.confinement_orientation_sd;
       record["orientation_correlation"] = node.orientation_correlation;

@@ -119,7 +119,7 @@ std::vector<std::string> describeSweepProgress(const SweepProgress& s) {
     if (reason == "max_transits") return "transits";
     if (reason == "max_wall_seconds") return "wall time";
     if (reason == "max_steps") return "steps";
-    return reason.empty() ? "" : reason;
+    return reason;
   };
   for (const auto& c : s.cases) {
     const bool started = c.state != CaseState::not_started;

@@ -311,23 +311,21 @@ void ImmersedBoundary::spreadForces(lbm::FluidSolver& fluid, const KernelStencil
   const LatticeShape l = shapeOf(fluid);
   withPoints(kernel_, [&](auto points) {
     constexpr int P = decltype(points)::value;
-    if (threads_ <= 1 || l.nz < 2 * threads_) {
-      for (std::size_t k = 0; k < n; ++k) spreadNode<P>(s[k], fx[k], fy[k], fz[k], gx, gy, gz);
-      return;
-    }
     // Slabs of z planes, one per thread: no two threads write one lattice entry, and each
-    // entry's terms arrive in the serial order.
-#pragma omp parallel num_threads(threads_)
+    // entry's terms arrive in the serial order. One thread (or a lattice too thin to split)
+    // spreads everything.
+#pragma omp parallel num_threads(threads_) if (threads_ > 1 && l.nz >= 2 * threads_)
     {
 #if defined(_OPENMP)
       const int t = omp_get_thread_num(), nt = omp_get_num_threads();
 #else
       const int t = 0, nt = 1;
 #endif
-      const auto lo = static_cast<std::int32_t>(l.nz * t / nt) * l.stride_z;
-      const auto hi = t + 1 == nt ? std::numeric_limits<std::int32_t>::max()
-                                  : static_cast<std::int32_t>(l.nz * (t + 1) / nt) * l.stride_z;
-      for (std::size_t k = 0; k < n; ++k) spreadNode<P>(s[k], fx[k], fy[k], fz[k], gx, gy, gz, t == 0 ? std::numeric_limits<std::int32_t>::min() : lo, hi);
+      const std::int32_t lo = t == 0 ? std::numeric_limits<std::int32_t>::min()
+                                     : static_cast<std::int32_t>(l.nz * t / nt) * l.stride_z;
+      const std::int32_t hi = t + 1 == nt ? std::numeric_limits<std::int32_t>::max()
+                                          : static_cast<std::int32_t>(l.nz * (t + 1) / nt) * l.stride_z;
+      for (std::size_t k = 0; k < n; ++k) spreadNode<P>(s[k], fx[k], fy[k], fz[k], gx, gy, gz, lo, hi);
     }
   });
 }

@@ -5,9 +5,11 @@
 #include <gsl/gsl_interp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <iterator>
 #include <limits>
 #include <memory>
 
@@ -53,6 +55,13 @@ class MonotoneCurve {
   std::vector<double> x_, y_;
   std::unique_ptr<gsl_interp, Free> interp_;
 };
+
+// The node values the look-up table carries besides Ca_cell, all interpolated alike; the first
+// always, the three of the orientation spread only where a surface has one.
+constexpr double SurfaceNode::*kCarried[] = {&SurfaceNode::velocity_ratio, &SurfaceNode::taylor_orientation_sd,
+                                             &SurfaceNode::confinement_orientation_sd,
+                                             &SurfaceNode::orientation_correlation};
+constexpr std::size_t kCarriedCount = std::size(kCarried);
 
 bool anyOrientationSpread(const std::vector<SurfaceNode>& nodes) {
   for (const auto& n : nodes)
@@ -147,9 +156,11 @@ void CalibrationSurface::buildTable() {
   // at low Ca, or a fall of Ta at high Ca -- are left out with a warning: there (Ta, eps) does
   // not tell Ca apart.
   struct Column {
-    std::vector<double> u, ta, eps, vr, ta_sd, eps_sd, corr;
+    std::vector<double> u, ta, eps;
+    std::array<std::vector<double>, kCarriedCount> carried;
   };
-  const bool spread = anyOrientationSpread(nodes_);
+  static_assert(kCarriedCount == std::tuple_size_v<decltype(carried_tables_)>);
+  const std::size_t n_carried = anyOrientationSpread(nodes_) ? kCarriedCount : 1;
   std::vector<Column> columns(n_size);
   std::vector<std::size_t> steady_ca;
   for (std::size_t j = 0; j < n_size; ++j) {
@@ -185,10 +196,7 @@ void CalibrationSurface::buildTable() {
       c.u.push_back(std::log(ca_axis_[i]));
       c.ta.push_back(n.taylor_deformation);
       c.eps.push_back(n.confinement);
-      c.vr.push_back(n.velocity_ratio);
-      c.ta_sd.push_back(n.taylor_orientation_sd);
-      c.eps_sd.push_back(n.confinement_orientation_sd);
-      c.corr.push_back(n.orientation_correlation);
+      for (std::size_t f = 0; f < n_carried; ++f) c.carried[f].push_back(n.*kCarried[f]);
     }
   }
 
@@ -214,11 +222,9 @@ void CalibrationSurface::buildTable() {
   for (std::size_t l = 0; l < kEpsSamples; ++l)
     eps_axis_[l] = eps_lo + (eps_hi - eps_lo) * static_cast<double>(l) / (kEpsSamples - 1);
   ca_cell_table_.assign(kTaSamples * kEpsSamples, kNaN);
-  velocity_ratio_table_.assign(kTaSamples * kEpsSamples, kNaN);
-  if (spread) {
-    taylor_sd_table_.assign(kTaSamples * kEpsSamples, kNaN);
-    confinement_sd_table_.assign(kTaSamples * kEpsSamples, kNaN);
-    correlation_table_.assign(kTaSamples * kEpsSamples, kNaN);
+  for (std::size_t f = 0; f < kCarriedCount; ++f) {
+    if (f < n_carried) carried_tables_[f].assign(kTaSamples * kEpsSamples, kNaN);
+    else carried_tables_[f].clear();
   }
   // Table points covered by a triangle whose value disagrees with the first cover's: a fold of
   // the map (Ca, size) -> (Ta, eps), where one (Ta, eps) has two answers.
@@ -234,7 +240,8 @@ void CalibrationSurface::buildTable() {
   constexpr int kUSteps = 256, kSSteps = 48;
   const double dta = (ta_hi - ta_lo) / (kTaSamples - 1), deps = (eps_hi - eps_lo) / (kEpsSamples - 1);
   struct Vertex {
-    double ta, eps, cac, vr, ta_sd, eps_sd, corr;
+    double ta, eps, cac;
+    std::array<double, kCarriedCount> carried;
   };
   auto fill = [&](const Vertex& a, const Vertex& b, const Vertex& c) {
     const double det = (b.ta - a.ta) * (c.eps - a.eps) - (c.ta - a.ta) * (b.eps - a.eps);
@@ -256,17 +263,12 @@ void CalibrationSurface::buildTable() {
         if (wa < -tol || wb < -tol || wc < -tol) continue;
         const std::size_t idx = static_cast<std::size_t>(l) * kTaSamples + static_cast<std::size_t>(k);
         const double cac = wa * a.cac + wb * b.cac + wc * c.cac;
-        const double vr = wa * a.vr + wb * b.vr + wc * c.vr;
         double& slot = ca_cell_table_[idx];
         if (std::isnan(slot)) {
           if (!ambiguous[idx]) {
             slot = cac;
-            velocity_ratio_table_[idx] = vr;
-            if (spread) {
-              taylor_sd_table_[idx] = wa * a.ta_sd + wb * b.ta_sd + wc * c.ta_sd;
-              confinement_sd_table_[idx] = wa * a.eps_sd + wb * b.eps_sd + wc * c.eps_sd;
-              correlation_table_[idx] = wa * a.corr + wb * b.corr + wc * c.corr;
-            }
+            for (std::size_t f = 0; f < n_carried; ++f)
+              carried_tables_[f][idx] = wa * a.carried[f] + wb * b.carried[f] + wc * c.carried[f];
           }
         } else if (std::fabs(slot - cac) > 1e-6 * std::fabs(cac)) {
           // Covered twice with different answers: a fold. (Adjacent triangles agree on their
@@ -277,14 +279,12 @@ void CalibrationSurface::buildTable() {
     }
   };
 
-  std::vector<MonotoneCurve> ta_of_u, eps_of_u, vr_of_u, ta_sd_of_u, eps_sd_of_u, corr_of_u;
+  std::vector<MonotoneCurve> ta_of_u, eps_of_u;
+  std::array<std::vector<MonotoneCurve>, kCarriedCount> carried_of_u;
   for (const Column& c : columns) {
     ta_of_u.emplace_back(c.u, c.ta);
     eps_of_u.emplace_back(c.u, c.eps);
-    vr_of_u.emplace_back(c.u, c.vr);
-    ta_sd_of_u.emplace_back(c.u, c.ta_sd);
-    eps_sd_of_u.emplace_back(c.u, c.eps_sd);
-    corr_of_u.emplace_back(c.u, c.corr);
+    for (std::size_t f = 0; f < n_carried; ++f) carried_of_u[f].emplace_back(c.u, c.carried[f]);
   }
   // Whether a column reaches every Ca of [u0, u1].
   auto covers = [&](std::size_t j, double u0, double u1) {
@@ -292,7 +292,8 @@ void CalibrationSurface::buildTable() {
     return c.u.size() >= 2 && u0 >= c.u.front() && u1 <= c.u.back();
   };
   std::vector<Vertex> row0(kSSteps + 1), row1(kSSteps + 1);
-  std::vector<double> run_size, run_ta, run_eps, run_vr, run_ta_sd, run_eps_sd, run_corr;
+  std::vector<double> run_size, run_ta, run_eps;
+  std::array<std::vector<double>, kCarriedCount> run_carried;
   for (std::size_t j = 0; j + 1 < n_size; ++j) {
     const Column &c0 = columns[j], &c1 = columns[j + 1];
     if (c0.u.size() < 2 || c1.u.size() < 2) continue;
@@ -308,27 +309,25 @@ void CalibrationSurface::buildTable() {
       run_size.clear();
       run_ta.clear();
       run_eps.clear();
-      run_vr.clear();
-      run_ta_sd.clear();
-      run_eps_sd.clear();
-      run_corr.clear();
+      for (auto& v : run_carried) v.clear();
       for (std::size_t r = first; r <= last; ++r) {
         run_size.push_back(size_axis_[r]);
         run_ta.push_back(ta_of_u[r](u));
         run_eps.push_back(eps_of_u[r](u));
-        run_vr.push_back(vr_of_u[r](u));
-        run_ta_sd.push_back(ta_sd_of_u[r](u));
-        run_eps_sd.push_back(eps_sd_of_u[r](u));
-        run_corr.push_back(corr_of_u[r](u));
+        for (std::size_t f = 0; f < n_carried; ++f) run_carried[f].push_back(carried_of_u[f][r](u));
       }
-      const MonotoneCurve ta(run_size, run_ta), eps(run_size, run_eps), vr(run_size, run_vr);
-      const MonotoneCurve ta_sd(run_size, run_ta_sd), eps_sd(run_size, run_eps_sd), corr(run_size, run_corr);
+      const MonotoneCurve ta(run_size, run_ta), eps(run_size, run_eps);
+      std::vector<MonotoneCurve> carried;
+      for (std::size_t f = 0; f < n_carried; ++f) carried.emplace_back(run_size, run_carried[f]);
       for (int m = 0; m <= kSSteps; ++m) {
-        const double f = static_cast<double>(m) / kSSteps;
+        const double frac = static_cast<double>(m) / kSSteps;
         // The end points exactly at the columns (no rounding past the curves' ends).
-        const double sz = m == kSSteps ? size_axis_[j + 1] : size_axis_[j] + f * (size_axis_[j + 1] - size_axis_[j]);
-        const double v = vr(sz);
-        row[static_cast<std::size_t>(m)] = {ta(sz), eps(sz), std::exp(u) * v, v, ta_sd(sz), eps_sd(sz), corr(sz)};
+        const double sz = m == kSSteps ? size_axis_[j + 1] : size_axis_[j] + frac * (size_axis_[j + 1] - size_axis_[j]);
+        Vertex& vertex = row[static_cast<std::size_t>(m)];
+        vertex.ta = ta(sz);
+        vertex.eps = eps(sz);
+        for (std::size_t f = 0; f < n_carried; ++f) vertex.carried[f] = carried[f](sz);
+        vertex.cac = std::exp(u) * vertex.carried[0];  // Ca_cell = Ca * U_cell/U
       }
     };
     rowAt(u_lo, row0);
@@ -347,8 +346,8 @@ void CalibrationSurface::buildTable() {
   std::size_t folded = 0;
   for (std::size_t i = 0; i < ambiguous.size(); ++i) {
     if (!ambiguous[i]) continue;
-    ca_cell_table_[i] = velocity_ratio_table_[i] = kNaN;
-    if (spread) taylor_sd_table_[i] = confinement_sd_table_[i] = correlation_table_[i] = kNaN;
+    ca_cell_table_[i] = kNaN;
+    for (std::size_t f = 0; f < n_carried; ++f) carried_tables_[f][i] = kNaN;
     ++folded;
   }
   if (folded > 0) {
@@ -373,29 +372,25 @@ SurfaceLookup CalibrationSurface::cellCapillaryNumber(double ta, double eps) con
   const std::size_t k = std::min(static_cast<std::size_t>(ft), nt - 2);
   const std::size_t l = std::min(static_cast<std::size_t>(fe), ne - 2);
   const double t = ft - static_cast<double>(k), u = fe - static_cast<double>(l);
-  const double* row0 = &ca_cell_table_[l * nt + k];
+  const std::size_t at = l * nt + k;
+  auto bilinear = [&](const std::vector<double>& table) {
+    const double* r0 = &table[at];
+    const double* r1 = r0 + nt;
+    return (1 - u) * ((1 - t) * r0[0] + t * r0[1]) + u * ((1 - t) * r1[0] + t * r1[1]);
+  };
+  const double* row0 = &ca_cell_table_[at];
   const double* row1 = row0 + nt;
   const double c00 = row0[0], c10 = row0[1], c01 = row1[0], c11 = row1[1];
   if (std::isnan(c00) || std::isnan(c10) || std::isnan(c01) || std::isnan(c11)) return out;
-  const double* v0 = &velocity_ratio_table_[l * nt + k];
-  const double* v1 = v0 + nt;
   out.status = LookupStatus::ok;
-  out.cell_capillary_number =
-      (1 - u) * ((1 - t) * c00 + t * c10) + u * ((1 - t) * c01 + t * c11);
+  out.cell_capillary_number = bilinear(ca_cell_table_);
   out.dca_dta = ((1 - u) * (c10 - c00) + u * (c11 - c01)) / dta;
   out.dca_deps = ((1 - t) * (c01 - c00) + t * (c11 - c10)) / deps;
-  out.velocity_ratio = (1 - u) * ((1 - t) * v0[0] + t * v0[1]) + u * ((1 - t) * v1[0] + t * v1[1]);
-  if (!taylor_sd_table_.empty()) {
-    const std::size_t at = l * nt + k;
-    auto bilinear = [&](const std::vector<double>& table) {
-      const double* r0 = &table[at];
-      const double* r1 = r0 + nt;
-      return (1 - u) * ((1 - t) * r0[0] + t * r0[1]) + u * ((1 - t) * r1[0] + t * r1[1]);
-    };
-    out.taylor_orientation_sd = bilinear(taylor_sd_table_);
-    out.confinement_orientation_sd = bilinear(confinement_sd_table_);
-    out.orientation_correlation = bilinear(correlation_table_);
-  }
+  // The carried values (kCarried): U_cell/U, and the orientation spread where there is one.
+  double* carried_out[kCarriedCount] = {&out.velocity_ratio, &out.taylor_orientation_sd,
+                                        &out.confinement_orientation_sd, &out.orientation_correlation};
+  for (std::size_t f = 0; f < kCarriedCount; ++f)
+    if (!carried_tables_[f].empty()) *carried_out[f] = bilinear(carried_tables_[f]);
   return out;
 }
 

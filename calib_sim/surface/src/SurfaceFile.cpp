@@ -299,11 +299,7 @@ void CalibrationSurface::save(const std::filesystem::path& file) const {
     for (std::size_t k = 0; k < nodes_.size(); ++k) column[k] = nodes_[k].*f.member;
     w.dataset(f.path, H5T_NATIVE_DOUBLE, column, grid);
   }
-  bool any_spread = false;
-  for (const auto& n : nodes_)
-    any_spread = any_spread || n.taylor_orientation_sd != 0.0 || n.confinement_orientation_sd != 0.0 ||
-                 n.orientation_correlation != 0.0;
-  if (any_spread) {
+  if (hasOrientationSpread()) {
     for (const NodeField& f : kOrientationFields) {
       for (std::size_t k = 0; k < nodes_.size(); ++k) column[k] = nodes_[k].*f.member;
       w.dataset(f.path, H5T_NATIVE_DOUBLE, column, grid);

@@ -120,13 +120,10 @@ ShearModulusOutcome measureShearModulus(results::CellResult& r, const surface::C
   const double n = std::max(r.frames_used, 1);
   const double s_ta = systematic ? systematic->ta_residual_sd : 0.0;
   const double s_eps = systematic ? systematic->eps_residual_sd * r.eps_mean : 0.0;
-  const double o_ta = look.taylor_orientation_sd, o_eps = look.confinement_orientation_sd;
-  const double cov = (systematic ? systematic->residual_correlation * s_ta * s_eps : 0.0) +
-                     look.orientation_correlation * o_ta * o_eps;
-  const double var_ta = r.ta_sd * r.ta_sd / n + s_ta * s_ta + o_ta * o_ta;
-  const double var_eps = r.eps_sd * r.eps_sd / n + s_eps * s_eps + o_eps * o_eps;
-  const double var_ca = look.dca_dta * look.dca_dta * var_ta + look.dca_deps * look.dca_deps * var_eps +
-                        2.0 * look.dca_dta * look.dca_deps * cov;
+  const double cov = systematic ? systematic->residual_correlation * s_ta * s_eps : 0.0;
+  const double var_ta = r.ta_sd * r.ta_sd / n + s_ta * s_ta;
+  const double var_eps = r.eps_sd * r.eps_sd / n + s_eps * s_eps;
+  const double var_ca = look.caVariance(var_ta, var_eps, cov) + look.orientationCaVariance();
   const double rel_u = std::isfinite(r.u_cell_sd_mm_s) ? r.u_cell_sd_mm_s / std::abs(r.u_cell_mean_mm_s) : 0.0;
   const double rel = std::sqrt(rel_u * rel_u + std::max(var_ca, 0.0) / (r.ca_cell * r.ca_cell));
   r.mu_s_lo_uN_m = std::max(0.0, r.mu_s_uN_m * (1.0 - rel));

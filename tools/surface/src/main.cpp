@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
         ta_sd_max = std::max(ta_sd_max, n.taylor_orientation_sd);
         eps_sd_max = std::max(eps_sd_max, n.confinement_orientation_sd);
       }
-      if (ta_sd_max > 0.0 || eps_sd_max > 0.0)
+      if (s.hasOrientationSpread())
         std::printf("orientation       spread of the steady nodes up to %.4f in Ta, %.4f in eps\n", ta_sd_max, eps_sd_max);
       else
         std::printf("orientation       no spread recorded\n");
@@ -91,11 +91,7 @@ int main(int argc, char** argv) {
           if (g.status == ps::LookupStatus::ok) {
             ++inside;
             // The orientation spread's own share of the relative 1-sigma of Ca_cell (and of mu_s).
-            const double var = g.dca_dta * g.dca_dta * g.taylor_orientation_sd * g.taylor_orientation_sd +
-                               g.dca_deps * g.dca_deps * g.confinement_orientation_sd * g.confinement_orientation_sd +
-                               2.0 * g.dca_dta * g.dca_deps * g.orientation_correlation * g.taylor_orientation_sd *
-                                   g.confinement_orientation_sd;
-            const double rel = std::sqrt(std::max(var, 0.0)) / g.cell_capillary_number;
+            const double rel = std::sqrt(std::max(g.orientationCaVariance(), 0.0)) / g.cell_capillary_number;
             std::fprintf(out, "%.6f,%.6f,%.6g,%.6f,%.6f,%.6f,%.4f,%.5f\n", t, e, g.cell_capillary_number, g.velocity_ratio,
                          g.taylor_orientation_sd, g.confinement_orientation_sd, g.orientation_correlation, rel);
           } else {

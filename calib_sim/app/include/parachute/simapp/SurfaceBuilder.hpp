@@ -31,11 +31,16 @@ struct SurfaceBuildReport {
 /// A node's shape from a case's summary.json (or progress_shape.json): the x-y view's Ta and
 /// eps, or the means of the x-y and x-z views where the record has both -- the camera sees the
 /// cell from z, but it may have entered turned a quarter turn about its axis, and both are
-/// equally likely. NaN where the record has no Ta.
+/// equally likely. Then half the views' difference is the orientation spread (the standard
+/// deviation of that two-state mixture; correlation +-1, 0 where a spread is 0); with one view
+/// the spread is 0. NaN where the record has no Ta.
 struct NodeShape {
   double taylor_deformation = 0.0;
   double confinement = 0.0;
   bool two_views = false;
+  double taylor_orientation_sd = 0.0;
+  double confinement_orientation_sd = 0.0;
+  double orientation_correlation = 0.0;
 };
 NodeShape nodeShapeOf(const nlohmann::json& record);
 

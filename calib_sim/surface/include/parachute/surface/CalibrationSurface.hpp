@@ -26,6 +26,7 @@
 // Thread safety: a loaded surface is immutable; all const members may be called concurrently.
 // Queries never allocate and never throw.
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -85,6 +86,18 @@ struct SurfaceLookup {
   double taylor_orientation_sd = 0.0;
   double confinement_orientation_sd = 0.0;
   double orientation_correlation = 0.0;
+
+  /// Variance of Ca_cell from variances of Ta and eps and their covariance, through the local
+  /// gradient (first order).
+  double caVariance(double var_ta, double var_eps, double cov_ta_eps) const noexcept {
+    return dca_dta * dca_dta * var_ta + dca_deps * dca_deps * var_eps + 2.0 * dca_dta * dca_deps * cov_ta_eps;
+  }
+  /// The orientation spread's own share of that variance.
+  double orientationCaVariance() const noexcept {
+    return caVariance(taylor_orientation_sd * taylor_orientation_sd,
+                      confinement_orientation_sd * confinement_orientation_sd,
+                      orientation_correlation * taylor_orientation_sd * confinement_orientation_sd);
+  }
 };
 
 struct SurfaceForward {
@@ -133,6 +146,8 @@ class CalibrationSurface {
   /// Size columns in which Ta did not rise monotonically with Ca (and the Ca at which the
   /// column was cut); empty for a well-behaved surface.
   const std::vector<std::string>& warnings() const noexcept { return warnings_; }
+  /// Whether any node carries an orientation spread (else every look-up's spread is 0).
+  bool hasOrientationSpread() const noexcept { return !carried_tables_[1].empty(); }
 
  private:
   CalibrationSurface() = default;
@@ -150,11 +165,9 @@ class CalibrationSurface {
   std::vector<double> ta_axis_;
   std::vector<double> eps_axis_;
   std::vector<double> ca_cell_table_;
-  std::vector<double> velocity_ratio_table_;
-  // The orientation spread, on the same table; empty when no node has one.
-  std::vector<double> taylor_sd_table_;
-  std::vector<double> confinement_sd_table_;
-  std::vector<double> correlation_table_;
+  // On the same table: U_cell/U, then the orientation spread's Ta sd, eps sd and correlation
+  // (those three empty when no node has a spread).
+  std::array<std::vector<double>, 4> carried_tables_;
 };
 
 }  // namespace parachute::surface
