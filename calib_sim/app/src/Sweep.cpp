@@ -8,11 +8,16 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <ctime>
 #include <fstream>
 #include <sstream>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <toml++/toml.h>
 
@@ -107,6 +112,47 @@ std::string duration(double s) {
   return buf;
 }
 
+// The units of work this run's ranks have claimed: DIR/.claims/<token>/<unit>, each created
+// with O_EXCL, so exactly one rank gets it (Sweep.hpp).
+class WorkClaims {
+ public:
+  WorkClaims(const fs::path& sweep_dir, const std::string& token, int rank)
+      : folder_(sweep_dir / ".claims" / token), rank_(rank) {
+    fs::create_directories(folder_);
+  }
+
+  /// True when this rank now owns `unit`; false when another rank of this run has it.
+  bool take(const std::string& unit) const {
+    const fs::path file = folder_ / unit;
+    const int fd = ::open(file.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
+    if (fd < 0) {
+      if (errno == EEXIST) return false;
+      throw CaseError("sweep: cannot create the claim " + file.string() + ": " + std::strerror(errno));
+    }
+    char host[256] = "?";
+    ::gethostname(host, sizeof host - 1);
+    const std::string who = "rank " + std::to_string(rank_) + " pid " + std::to_string(::getpid()) + " host " + host + "\n";
+    const ssize_t written = ::write(fd, who.data(), who.size());
+    ::close(fd);
+    (void)written;  // the file's existence is the claim; its text is for a person looking
+    return true;
+  }
+
+  bool taken(const std::string& unit) const { return fs::exists(folder_ / unit); }
+
+  /// Rank 0: the claims of earlier (killed) runs, which hold nothing any more.
+  static void removeOthers(const fs::path& sweep_dir, const std::string& token) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(sweep_dir / ".claims", ec)) {
+      if (e.path().filename() != token) fs::remove_all(e.path(), ec);
+    }
+  }
+
+ private:
+  fs::path folder_;
+  int rank_;
+};
+
 // An extension that was interrupted (killed, out of time) has already moved the previous piece's
 // summary.json, run.log and final_shape.json to their "-K" names and not written new ones yet. Put
 // the latest piece back, so that the case is again a finished piece that --extend-unsteady
@@ -172,10 +218,10 @@ namespace {
 
 // The refinement pass of SweepOptions::refine_resolutions (declared before runSweep uses it).
 template <class Say>
-void refineSteadyCases(const SweepPlan& plan, const fs::path& dir, const SweepOptions& o, Say& say, SweepOutcome& out) {
+void refineSteadyCases(const SweepPlan& plan, const fs::path& dir, const SweepOptions& o, const WorkClaims& claims,
+                       Say& say, SweepOutcome& out) {
   for (const int resolution : o.refine_resolutions) {
     for (const auto& c : plan.cases) {
-      if (c.size_index % o.ranks != o.rank) continue;
       const fs::path case_dir = dir / c.folder;
       if (!fs::exists(case_dir / "summary.json") || !fs::exists(case_dir / "final_shape.json")) continue;
       if (!steadyUnderTheDuctCriterion(readJson(case_dir / "summary.json"))) continue;
@@ -186,6 +232,7 @@ void refineSteadyCases(const SweepPlan& plan, const fs::path& dir, const SweepOp
       }
       const fs::path refine_dir = case_dir / ("refine-" + std::to_string(resolution));
       if (fs::exists(refine_dir / "summary.json")) continue;
+      if (!claims.take("refine-" + std::to_string(resolution) + "-" + c.folder)) continue;
       std::vector<std::string> overrides = plan.overrides;
       overrides.push_back("capillary_number=" + number(c.capillary_number));
       overrides.push_back("confinement=" + number(c.confinement));
@@ -223,6 +270,12 @@ void refineSteadyCases(const SweepPlan& plan, const fs::path& dir, const SweepOp
 }
 
 }  // namespace
+
+std::string newSweepRunToken() {
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                      std::chrono::system_clock::now().time_since_epoch()).count();
+  return std::to_string(ns) + "-" + std::to_string(::getpid());
+}
 
 CaseConfig SweepPlan::caseConfig(const SweepCase& c) const {
   std::vector<std::string> o = overrides;
@@ -351,54 +404,80 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     writeJsonAtomically(sweep_file, plan_json);
   }
 
+  if (o.run_token.empty() && o.ranks > 1) {
+    throw CaseError("sweep '" + plan.source + "': " + std::to_string(o.ranks) +
+                    " ranks need one run token shared by all of them (SweepOptions::run_token)");
+  }
+  const std::string token = o.run_token.empty() ? newSweepRunToken() : o.run_token;
+  if (o.rank == 0) WorkClaims::removeOthers(dir, token);
+  const WorkClaims claims(dir, token, o.rank);
+
   SweepOutcome out;
   out.total = static_cast<int>(plan.cases.size());
+  // What is left to do, read without changing anything: cases without a summary (first pieces,
+  // killed pieces, interrupted extensions) and, with extend_unsteady, the unsteady ones. An
+  // interrupted extension is put back together only by the rank that claims it.
   std::vector<const SweepCase*> pending;
-  std::vector<bool> extend(plan.cases.size(), false);
   for (const auto& c : plan.cases) {
-    if (c.size_index % o.ranks == o.rank) recoverInterruptedExtension(dir / c.folder);  // this rank's cases only
-    if (finishedAndMatching(dir, plan, c)) {
-      if (o.extend_unsteady && extendable(dir, c)) {
-        extend[static_cast<std::size_t>(c.index)] = true;
-        pending.push_back(&c);
-      } else {
-        ++out.skipped;
-      }
+    if (finishedAndMatching(dir, plan, c) && !(o.extend_unsteady && extendable(dir, c))) {
+      ++out.skipped;
     } else {
       pending.push_back(&c);
     }
   }
-  // Whole size columns per rank (columns dealt round-robin), each column in decreasing Ca, so a
-  // case can start from the steady shape of the next larger Ca in its column (continuation):
-  // at the largest Ca the flow turns the resting disc into a parachute fastest.
-  std::vector<const SweepCase*> mine;
+  // The cost of a case: its estimated steps per transit (the lattice velocity follows Ca at a
+  // fixed stiffness number), since the transits to steady are alike; the ETA uses it too.
+  std::vector<double> weight(plan.cases.size(), 0.0);
   for (const SweepCase* p : pending) {
-    if (p->size_index % o.ranks == o.rank) mine.push_back(p);
-  }
-  std::stable_sort(mine.begin(), mine.end(), [](const SweepCase* a, const SweepCase* b) {
-    return a->size_index != b->size_index ? a->size_index < b->size_index : a->ca_index > b->ca_index;
-  });
-  say(std::to_string(out.total) + " cases, " + std::to_string(out.skipped) + " finished before (skipped), " +
-      std::to_string(pending.size()) + " to run, " + std::to_string(mine.size()) + " on this rank with " +
-      std::to_string(o.threads) + " thread(s)" + (o.continuation ? ", continuation along Ca" : ""));
-
-  // The ETA: the cases' costs differ by their steps per transit (the lattice velocity follows Ca
-  // at a fixed stiffness number), while their transits to steady are alike. So the seconds spent
-  // so far, per estimated step of the cases done, times the estimated steps of the cases left.
-  std::vector<double> weight(mine.size(), 0.0);
-  for (std::size_t k = 0; k < mine.size(); ++k) {
     try {
-      weight[k] = std::max(1.0, makeSetup(plan.caseConfig(*mine[k])).estimated_transit_steps);
+      weight[static_cast<std::size_t>(p->index)] =
+          std::max(1.0, makeSetup(plan.caseConfig(*p)).estimated_transit_steps);
     } catch (const std::exception&) {
-      weight[k] = 0.0;  // the case will fail when it runs, and say why; it costs nothing here
+      // the case will fail when it runs, and say why; it costs nothing here
     }
   }
+  // The units: with continuation a whole size column in decreasing Ca, so a case can start from
+  // the steady shape of the next larger Ca in its column (at the largest Ca the flow turns the
+  // resting disc into a parachute fastest); otherwise one case each. Largest cost first, so the
+  // last units to start are the short ones and the ranks finish close together.
+  struct Unit {
+    std::string claim;
+    std::vector<const SweepCase*> cases;
+    double weight = 0.0;
+  };
+  std::vector<Unit> units;
+  for (const SweepCase* p : pending) {
+    const std::string claim = o.continuation ? "column-" + std::to_string(p->size_index) : p->folder;
+    auto u = std::find_if(units.begin(), units.end(), [&](const Unit& x) { return x.claim == claim; });
+    if (u == units.end()) u = units.insert(units.end(), Unit{claim, {}, 0.0});
+    u->cases.push_back(p);
+    u->weight += weight[static_cast<std::size_t>(p->index)];
+  }
+  for (Unit& u : units) {
+    std::stable_sort(u.cases.begin(), u.cases.end(),
+                     [](const SweepCase* a, const SweepCase* b) { return a->ca_index > b->ca_index; });
+  }
+  std::stable_sort(units.begin(), units.end(), [](const Unit& a, const Unit& b) { return a.weight > b.weight; });
+  say(std::to_string(out.total) + " cases, " + std::to_string(out.skipped) + " finished before (skipped), " +
+      std::to_string(pending.size()) + " to run in " + std::to_string(units.size()) + " claimable unit(s), " +
+      std::to_string(o.threads) + " thread(s) per rank" + (o.continuation ? ", continuation along Ca" : ""));
+
+  // The ETA: this rank's seconds per unit of estimated cost so far, times the cost of the units
+  // nobody has claimed yet, shared by the ranks (the units in progress are not counted).
   double spent = 0.0, weight_done = 0.0;
-  for (std::size_t k = 0; k < mine.size(); ++k) {
-    const SweepCase& c = *mine[k];
+  const auto runOne = [&](const SweepCase& c) {
     const fs::path case_dir = dir / c.folder;
     fs::create_directories(case_dir);
-    const bool extending = extend[static_cast<std::size_t>(c.index)];
+    recoverInterruptedExtension(case_dir);
+    bool extending = false;
+    if (finishedAndMatching(dir, plan, c)) {
+      extending = o.extend_unsteady && extendable(dir, c);
+      if (!extending) {  // an interrupted extension, put back, and this run does not extend
+        ++out.skipped;
+        say(c.folder + ": the interrupted extension was put back to its last finished piece");
+        return;
+      }
+    }
     nlohmann::json earlier = nlohmann::json::array();
     double transits_before = 0.0;
     const fs::path progress = case_dir / kProgressShapeFile;
@@ -503,18 +582,27 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     ++out.ran;
     int done = 0;
     for (const auto& any : plan.cases) done += caseFinished(dir, any) ? 1 : 0;
-    weight_done += weight[k];
+    weight_done += weight[static_cast<std::size_t>(c.index)];
+    int unclaimed = 0;
     double weight_left = 0.0;
-    for (std::size_t j = k + 1; j < mine.size(); ++j) weight_left += weight[j];
-    const double remaining = weight_done > 0.0 ? spent / weight_done * weight_left
-                                               : spent / static_cast<double>(k + 1) * static_cast<double>(mine.size() - k - 1);
+    for (const Unit& u : units) {
+      if (claims.taken(u.claim)) continue;
+      unclaimed += static_cast<int>(u.cases.size());
+      weight_left += u.weight;
+    }
+    const double remaining =
+        (weight_done > 0.0 ? spent / weight_done * weight_left : spent / out.ran * unclaimed) / std::max(1, o.ranks);
     char line[512];
-    std::snprintf(line, sizeof line, "%s %s in %.0f s | %d/%d finished | this rank: %zu left, ETA %s (%s)",
-                  c.folder.c_str(), result.c_str(), wall, done, out.total, mine.size() - k - 1,
+    std::snprintf(line, sizeof line, "%s %s in %.0f s | %d/%d finished | unclaimed: %d, ETA %s (%s)",
+                  c.folder.c_str(), result.c_str(), wall, done, out.total, unclaimed,
                   duration(remaining).c_str(), clockIn(remaining).c_str());
     say(line);
+  };
+  for (const Unit& u : units) {
+    if (!claims.take(u.claim)) continue;
+    for (const SweepCase* c : u.cases) runOne(*c);
   }
-  refineSteadyCases(plan, dir, o, say, out);
+  refineSteadyCases(plan, dir, o, claims, say, out);
   return out;
 }
 

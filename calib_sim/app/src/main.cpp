@@ -225,6 +225,15 @@ int main(int argc, char** argv) {
           SweepOptions o;
           o.rank = rank;
           o.ranks = ranks;
+          o.run_token = newSweepRunToken();  // rank 0's is the run's
+#ifdef PARACHUTE_HAVE_MPI
+          if (mpi) {
+            char token[64] = {};
+            o.run_token.copy(token, sizeof token - 1);
+            MPI_Bcast(token, sizeof token, MPI_CHAR, 0, MPI_COMM_WORLD);
+            o.run_token = token;
+          }
+#endif
           o.threads = threads;
           o.snapshots = !no_snapshots;
           o.continuation = !no_continuation;

@@ -413,19 +413,71 @@ TEST(Sweep, RefusesAFolderHoldingAnotherSweep) {
   fs::remove_all(d);
 }
 
-TEST(Sweep, RanksShareTheCasesWithoutOverlap) {
+// Claims are files DIR/.claims/<run token>/<unit> (Sweep.hpp); another rank of the same run
+// holding one is simulated by creating its file.
+void claimAsAnotherRank(const fs::path& dir, const std::string& token, const std::string& unit) {
+  fs::create_directories(dir / ".claims" / token);
+  std::ofstream(dir / ".claims" / token / unit) << "rank 0\n";
+}
+
+TEST(Sweep, ARankLeavesAColumnThatAnotherRankOfTheRunClaimedAndTakesTheNext) {
   const fs::path d = freshDir("ranks");
   const SweepPlan p = loadSweep(kData / "tiny_sweep.toml");
   SweepOptions o;
   o.snapshots = false;
   o.ranks = 2;
   o.rank = 1;
+  o.run_token = "run-a";
+  claimAsAnotherRank(d, "run-a", "column-0");  // with continuation a unit is a size column
   const SweepOutcome r1 = runSweep(p, d, o);
   EXPECT_EQ(r1.ran, 1);
   EXPECT_FALSE(fs::exists(d / "case-0000" / "summary.json"));
   EXPECT_TRUE(fs::exists(d / "case-0001" / "summary.json"));
+  EXPECT_TRUE(fs::exists(d / ".claims" / "run-a" / "column-1"));
+  // The same run again: everything is claimed, nothing runs twice.
+  EXPECT_EQ(runSweep(p, d, o).ran, 0);
+  // A later run (another token) ignores the killed run's claims, and its rank 0 removes them.
   o.rank = 0;
+  o.run_token = "run-b";
   EXPECT_EQ(runSweep(p, d, o).ran, 1);
+  EXPECT_TRUE(fs::exists(d / "case-0000" / "summary.json"));
+  EXPECT_FALSE(fs::exists(d / ".claims" / "run-a"));
+  fs::remove_all(d);
+}
+
+TEST(Sweep, WithoutContinuationEachCaseIsAUnitAndTheCostliestRunsFirst) {
+  const fs::path d = freshDir("units");
+  fs::create_directories(d);
+  const fs::path sweep_file = d / "two_ca.toml";
+  std::ofstream(sweep_file) << "base_case = \"" << (kData / "tiny_rbc_duct.toml").string() << "\"\n"
+                            << "set = [\"run.max_steps=100\"]\n[capillary_number]\nvalues = [0.3, 0.6]\n"
+                            << "[confinement]\nvalues = [0.6, 0.7]\n";
+  const SweepPlan p = loadSweep(sweep_file);
+  const fs::path out = d / "out";
+  SweepOptions o;
+  o.snapshots = false;
+  o.continuation = false;
+  o.ranks = 2;
+  o.rank = 1;
+  o.run_token = "run-c";
+  std::vector<std::string> started;
+  o.log = [&](const std::string& line) {
+    if (line.find(": started") != std::string::npos) started.push_back(line.substr(line.find("case-"), 9));
+  };
+  const SweepOutcome r = runSweep(p, out, o);
+  EXPECT_EQ(r.ran, 4);
+  // Steps per transit ~ cell radius / lattice velocity, and the velocity follows Ca: Ca 0.3
+  // costs twice Ca 0.6, and the larger cell a little more. Index order would be 0, 1, 2, 3.
+  EXPECT_EQ(started, (std::vector<std::string>{"case-0002", "case-0000", "case-0003", "case-0001"}));
+  EXPECT_TRUE(fs::exists(out / ".claims" / "run-c" / "case-0000"));
+  // A second rank of the same run finds both claimed, and a single rank needs no token.
+  o.rank = 0;
+  EXPECT_EQ(runSweep(p, out, o).ran, 0);
+  o.ranks = 1;
+  o.run_token.clear();
+  EXPECT_EQ(runSweep(p, out, o).skipped, 4);
+  o.ranks = 2;
+  EXPECT_THROW(runSweep(p, out, o), CaseError);  // several ranks, no shared token
   fs::remove_all(d);
 }
 

@@ -24,9 +24,17 @@
 // sweep stops with an error rather than mix two sweeps. Unfinished cases start again.
 // A case that diverges gets a summary with status "diverged" (and is not retried).
 //
-// Distribution: whole size columns are dealt round-robin over the MPI ranks (column i to rank
-// i mod ranks); each rank runs its pending cases column by column in decreasing Ca, one after
-// another with `threads` OpenMP threads.
+// Distribution: the pending work is a list of units, each the cases of one size column (with
+// continuation, which needs a column's cases in decreasing Ca on one rank) or one case (without
+// continuation, and for extensions of unsteady cases), ordered by estimated cost, largest first.
+// Every rank walks the same list and runs a unit only after claiming it: it creates
+// DIR/.claims/<run token>/<unit> with O_CREAT|O_EXCL (atomic on a local file system and on
+// NFS v3 or later, the cluster case), so a rank that finishes early takes the next unclaimed
+// unit instead of idling while another rank still has a column of expensive cases. The run
+// token is made by rank 0 and broadcast (parachute-sim does it over MPI); claims under any
+// other token are a killed run's and mean nothing (rank 0 removes them). Units: "column-<i>",
+// "case-XXXX", "refine-<N>-case-XXXX". Two sweeps must not run into one folder at once.
+// Each rank runs its units one after another with `threads` OpenMP threads.
 
 #include <parachute/simapp/CaseConfig.hpp>
 
@@ -71,6 +79,9 @@ SweepPlan loadSweep(const std::filesystem::path& file, const std::vector<std::st
 struct SweepOptions {
   int rank = 0;
   int ranks = 1;
+  /// The same on every rank of one run, different for every run (newSweepRunToken() on rank 0,
+  /// broadcast). Empty: runSweep makes one, which only a single rank may do (CaseError otherwise).
+  std::string run_token;
   int threads = 1;
   std::function<void(const std::string&)> log;  ///< progress lines, prefixed with the rank
   bool snapshots = true;
@@ -86,8 +97,8 @@ struct SweepOptions {
   /// earlier runs are kept as summary-<k>.json / run-<k>.log and listed in the new summary's
   /// `earlier_runs` (with the transits travelled so far in `transits_total`).
   bool extend_unsteady = false;
-  /// Grid sequencing for the discretisation error: after this rank's cases, every steady case
-  /// of its columns is run again at each of these resolutions (lattice nodes across H, each
+  /// Grid sequencing for the discretisation error: after the cases, every steady case is run
+  /// again (each one by the rank that claims it) at each of these resolutions (lattice nodes across H, each
   /// larger than the case's), from its own final shape, into case-XXXX/refine-<N>/ (the same
   /// files as a case; finished ones are skipped, so it resumes). Empty: none. The surface does
   /// not use them yet; simulator.md reports how Ta converges.
@@ -110,7 +121,11 @@ struct SweepOutcome {
   int refined = 0;     ///< refinement runs (refine_resolutions) made by this rank
 };
 
-/// Writes DIR/sweep.json (rank 0), then runs this rank's share of the pending cases.
+/// A fresh run token: the clock in nanoseconds and the process id, as letters and digits only.
+std::string newSweepRunToken();
+
+/// Writes DIR/sweep.json (rank 0), then claims and runs units of the pending work until none is
+/// left unclaimed.
 /// Throws CaseError when DIR holds a different sweep. Blocking.
 SweepOutcome runSweep(const SweepPlan& plan, const std::filesystem::path& dir, const SweepOptions& options);
 
