@@ -718,6 +718,12 @@ bool steadyUnderTheDuctCriterion(const nlohmann::json& summary) {
   return true;
 }
 
+int earlierPieces(const fs::path& case_dir) {
+  int k = 0;
+  while (fs::exists(case_dir / ("summary-" + std::to_string(k + 1) + ".json"))) ++k;
+  return k;
+}
+
 RunOptions::ResumePoint resumePointFrom(const fs::path& progress_file) {
   RunOptions::ResumePoint r;
   try {

@@ -160,8 +160,7 @@ class WorkClaims {
 // An extension that left a progress_shape.json is not put back: it goes on from there.
 void recoverInterruptedExtension(const fs::path& case_dir) {
   if (fs::exists(case_dir / "summary.json") || fs::exists(case_dir / kProgressShapeFile)) return;
-  int k = 0;
-  while (fs::exists(case_dir / ("summary-" + std::to_string(k + 1) + ".json"))) ++k;
+  const int k = earlierPieces(case_dir);
   if (k == 0) return;
   const std::string n = std::to_string(k);
   if (!fs::exists(case_dir / ("final_shape-" + n + ".json"))) return;
@@ -204,8 +203,10 @@ bool finishedAndMatching(const fs::path& dir, const SweepPlan& plan, const Sweep
 }
 
 // A finished case that stopped unsteady at a limit (not diverged), or was called steady by the
-// older criterion (x-y Ta and U_cell only), and left its final shape.
-bool extendable(const fs::path& dir, const SweepCase& c) {
+// older criterion (x-y Ta and U_cell only), and left its final shape, with fewer than
+// max_pieces pieces (0: no bound).
+bool extendable(const fs::path& dir, const SweepCase& c, int max_pieces) {
+  if (max_pieces > 0 && earlierPieces(dir / c.folder) + 1 >= max_pieces) return false;
   const nlohmann::json s = readJson(dir / c.folder / "summary.json");
   const std::string status = s.value("status", std::string());
   const bool continue_it = status == "unsteady" || (status == "steady" && !steadyUnderTheDuctCriterion(s));
@@ -414,53 +415,65 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
 
   SweepOutcome out;
   out.total = static_cast<int>(plan.cases.size());
-  // What is left to do, read without changing anything: cases without a summary (first pieces,
-  // killed pieces, interrupted extensions) and, with extend_unsteady, the unsteady ones. An
-  // interrupted extension is put back together only by the rank that claims it.
-  std::vector<const SweepCase*> pending;
-  for (const auto& c : plan.cases) {
-    if (finishedAndMatching(dir, plan, c) && !(o.extend_unsteady && extendable(dir, c))) {
-      ++out.skipped;
-    } else {
-      pending.push_back(&c);
-    }
-  }
   // The cost of a case: its estimated steps per transit (the lattice velocity follows Ca at a
   // fixed stiffness number), since the transits to steady are alike; the ETA uses it too.
   std::vector<double> weight(plan.cases.size(), 0.0);
-  for (const SweepCase* p : pending) {
+  for (const auto& c : plan.cases) {
     try {
-      weight[static_cast<std::size_t>(p->index)] =
-          std::max(1.0, makeSetup(plan.caseConfig(*p)).estimated_transit_steps);
+      weight[static_cast<std::size_t>(c.index)] = std::max(1.0, makeSetup(plan.caseConfig(c)).estimated_transit_steps);
     } catch (const std::exception&) {
       // the case will fail when it runs, and say why; it costs nothing here
     }
   }
-  // The units: with continuation a whole size column in decreasing Ca, so a case can start from
-  // the steady shape of the next larger Ca in its column (at the largest Ca the flow turns the
-  // resting disc into a parachute fastest); otherwise one case each. Largest cost first, so the
-  // last units to start are the short ones and the ranks finish close together.
+  // The units of one round: what is left to do, read without changing anything. Cases without
+  // a summary (first pieces, killed pieces, interrupted extensions) and, with extend_unsteady,
+  // the unsteady ones under max_pieces. With continuation a first piece belongs to its size
+  // column's unit, in decreasing Ca, so a case can start from the steady shape of the next larger
+  // Ca in its column (at the largest Ca the flow turns the resting disc into a parachute
+  // fastest); otherwise, and for every extension, a case is a unit of its own. A unit's claim
+  // names the piece it runs, so that a case that ends unsteady can be claimed again, for its next
+  // piece, in a later round. First pieces before extensions, each largest cost first, so the
+  // last units to start are short ones and the ranks finish close together. An interrupted
+  // extension is put back together only by the rank that claims it.
   struct Unit {
     std::string claim;
     std::vector<const SweepCase*> cases;
     double weight = 0.0;
+    bool extension = false;
   };
-  std::vector<Unit> units;
-  for (const SweepCase* p : pending) {
-    const std::string claim = o.continuation ? "column-" + std::to_string(p->size_index) : p->folder;
-    auto u = std::find_if(units.begin(), units.end(), [&](const Unit& x) { return x.claim == claim; });
-    if (u == units.end()) u = units.insert(units.end(), Unit{claim, {}, 0.0});
-    u->cases.push_back(p);
-    u->weight += weight[static_cast<std::size_t>(p->index)];
-  }
-  for (Unit& u : units) {
-    std::stable_sort(u.cases.begin(), u.cases.end(),
-                     [](const SweepCase* a, const SweepCase* b) { return a->ca_index > b->ca_index; });
-  }
-  std::stable_sort(units.begin(), units.end(), [](const Unit& a, const Unit& b) { return a.weight > b.weight; });
+  const auto unitsLeft = [&](int* finished) {
+    std::vector<Unit> units;
+    for (const auto& c : plan.cases) {
+      const bool done = finishedAndMatching(dir, plan, c);
+      const bool extension = done && o.extend_unsteady && extendable(dir, c, o.max_pieces);
+      if (done && !extension) {
+        if (finished) ++*finished;
+        continue;
+      }
+      const int piece = earlierPieces(dir / c.folder) + (done ? 2 : 1);
+      const std::string claim = o.continuation && piece == 1 ? "column-" + std::to_string(c.size_index)
+                                                             : c.folder + ".piece-" + std::to_string(piece);
+      auto u = std::find_if(units.begin(), units.end(), [&](const Unit& x) { return x.claim == claim; });
+      if (u == units.end()) u = units.insert(units.end(), Unit{claim, {}, 0.0, extension});
+      u->cases.push_back(&c);
+      u->weight += weight[static_cast<std::size_t>(c.index)];
+    }
+    for (Unit& u : units) {
+      std::stable_sort(u.cases.begin(), u.cases.end(),
+                       [](const SweepCase* a, const SweepCase* b) { return a->ca_index > b->ca_index; });
+    }
+    std::stable_sort(units.begin(), units.end(), [](const Unit& a, const Unit& b) {
+      return a.extension != b.extension ? !a.extension : a.weight > b.weight;
+    });
+    return units;
+  };
+  std::vector<Unit> units = unitsLeft(&out.skipped);
+  std::size_t cases_left = 0;
+  for (const Unit& u : units) cases_left += u.cases.size();
   say(std::to_string(out.total) + " cases, " + std::to_string(out.skipped) + " finished before (skipped), " +
-      std::to_string(pending.size()) + " to run in " + std::to_string(units.size()) + " claimable unit(s), " +
-      std::to_string(o.threads) + " thread(s) per rank" + (o.continuation ? ", continuation along Ca" : ""));
+      std::to_string(cases_left) + " to run in " + std::to_string(units.size()) + " claimable unit(s), " +
+      std::to_string(o.threads) + " thread(s) per rank" + (o.continuation ? ", continuation along Ca" : "") +
+      (o.extend_unsteady ? ", extending unsteady cases up to " + std::to_string(o.max_pieces) + " pieces" : ""));
 
   // The ETA: this rank's seconds per unit of estimated cost so far, times the cost of the units
   // nobody has claimed yet, shared by the ranks (the units in progress are not counted).
@@ -471,9 +484,8 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     recoverInterruptedExtension(case_dir);
     bool extending = false;
     if (finishedAndMatching(dir, plan, c)) {
-      extending = o.extend_unsteady && extendable(dir, c);
-      if (!extending) {  // an interrupted extension, put back, and this run does not extend
-        ++out.skipped;
+      extending = o.extend_unsteady && extendable(dir, c, o.max_pieces);
+      if (!extending) {  // an interrupted extension, put back, and this run does not extend it
         say(c.folder + ": the interrupted extension was put back to its last finished piece");
         return;
       }
@@ -506,8 +518,7 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
         throw CaseError("sweep '" + plan.source + "': " + progress.string() +
                         " was written with other parameters than this sweep's; remove it to run the case from rest");
       }
-      std::size_t pieces = 0;
-      while (fs::exists(case_dir / ("summary-" + std::to_string(pieces + 1) + ".json"))) ++pieces;
+      const auto pieces = static_cast<std::size_t>(earlierPieces(case_dir));
       if (pieces > 0) {  // an interrupted extension: its pieces so far, as the extension had them
         const nlohmann::json previous = readJson(case_dir / ("summary-" + std::to_string(pieces) + ".json"));
         transits_before = previous.value("transits_total", previous.value("transits", 0.0));
@@ -598,9 +609,17 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
                   duration(remaining).c_str(), clockIn(remaining).c_str());
     say(line);
   };
-  for (const Unit& u : units) {
-    if (!claims.take(u.claim)) continue;
-    for (const SweepCase* c : u.cases) runOne(*c);
+  // Rounds: a rank claims what it can of this round's units; then, when extending, the cases that
+  // have since ended unsteady make the next round. A rank stops when it could claim nothing.
+  for (;;) {
+    bool took = false;
+    for (const Unit& u : units) {
+      if (!claims.take(u.claim)) continue;
+      took = true;
+      for (const SweepCase* c : u.cases) runOne(*c);
+    }
+    if (!took || !o.extend_unsteady) break;
+    units = unitsLeft(nullptr);
   }
   refineSteadyCases(plan, dir, o, claims, say, out);
   return out;

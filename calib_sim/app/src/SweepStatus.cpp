@@ -64,7 +64,7 @@ SweepProgress readSweepProgress(const fs::path& dir) {
     p.size_confinement = numberOr(c, "size_confinement", nan);
     p.taylor_deformation = p.confinement = p.velocity_ratio = p.residual = nan;
     const fs::path case_dir = dir / p.folder;
-    while (fs::exists(case_dir / ("summary-" + std::to_string(p.pieces + 1) + ".json"))) ++p.pieces;
+    p.pieces = earlierPieces(case_dir);
     double earlier_transits = 0.0;
     if (p.pieces > 0) {
       const nlohmann::json last = readOrThrow(case_dir / ("summary-" + std::to_string(p.pieces) + ".json"));

@@ -99,7 +99,13 @@ int main(int argc, char** argv) {
                   "start every case from the resting disc (default: from the previous Ca's final shape)");
   bool extend_unsteady = false;
   sweep->add_flag("--extend-unsteady", extend_unsteady,
-                  "run the cases that ended unsteady again from their own final shape (another run's transits)");
+                  "run the cases that ended unsteady again from their own final shape (another run's transits), "
+                  "piece after piece up to --max-pieces");
+  int max_pieces = SweepOptions{}.max_pieces;
+  sweep->add_option("--max-pieces", max_pieces,
+                    "with --extend-unsteady: extend a case while it has fewer pieces than this, also when it "
+                    "ends unsteady during this run (0: no bound)")
+      ->check(CLI::NonNegativeNumber);
   double progress_every = SweepOptions{}.progress_every_transits;
   sweep->add_option("--progress-every", progress_every,
                     "write each case's progress_shape.json every this many transits, so that a killed sweep "
@@ -238,6 +244,7 @@ int main(int argc, char** argv) {
           o.snapshots = !no_snapshots;
           o.continuation = !no_continuation;
           o.extend_unsteady = extend_unsteady;
+          o.max_pieces = max_pieces;
           o.refine_resolutions = refine;
           o.progress_every_transits = progress_every;
           o.log = printLine;

@@ -145,6 +145,7 @@ struct TinySweep {
 TinySweep tinySweepAfterFirstPieces(const std::string& name) {
   TinySweep t{freshDir(name), loadSweep(kData / "tiny_sweep.toml"), SweepOptions{}, 0};
   t.options.snapshots = false;
+  t.options.max_pieces = 2;  // with extend_unsteady: one extension, the second piece
   t.first_ran = runSweep(t.plan, t.dir, t.options).ran;
   return t;
 }
@@ -174,6 +175,33 @@ TEST(Sweep, ExtendingRunsUnsteadyCasesAgainFromTheirOwnFinalShapeAndKeepsTheEarl
   o.extend_unsteady = false;
   EXPECT_EQ(runSweep(p, d, o).skipped, 2);
   fs::remove_all(d);
+}
+
+TEST(Sweep, OneRunExtendsPieceAfterPieceUpToMaxPiecesAndAHigherBoundGoesOn) {
+  TinySweep t = tinySweepAfterFirstPieces("extend_rounds");
+  ASSERT_EQ(t.first_ran, 2);
+  t.options.extend_unsteady = true;
+  t.options.max_pieces = 4;
+  std::vector<std::string> extended;
+  t.options.log = [&](const std::string& line) {
+    if (line.find(": extended") != std::string::npos) extended.push_back(line.substr(line.find("case-"), 9));
+  };
+  const SweepOutcome r = runSweep(t.plan, t.dir, t.options);
+  EXPECT_EQ(r.extended, 6);  // pieces 2, 3 and 4 of both (every tiny piece ends unsteady)
+  EXPECT_EQ(r.skipped, 0);
+  // Round by round: both cases' piece 2, then both cases' piece 3, then piece 4.
+  EXPECT_EQ(extended, (std::vector<std::string>{"case-0001", "case-0000", "case-0001", "case-0000", "case-0001",
+                                                 "case-0000"}));
+  const fs::path c0 = t.dir / "case-0000";
+  EXPECT_TRUE(fs::exists(c0 / "summary-3.json"));
+  EXPECT_FALSE(fs::exists(c0 / "summary-4.json"));
+  EXPECT_EQ(readJson(c0 / "summary.json").at("earlier_runs").size(), 3u);
+  // At the bound nothing runs; a higher one takes each case one piece further.
+  EXPECT_EQ(runSweep(t.plan, t.dir, t.options).ran, 0);
+  t.options.max_pieces = 5;
+  EXPECT_EQ(runSweep(t.plan, t.dir, t.options).extended, 2);
+  EXPECT_TRUE(fs::exists(c0 / "summary-4.json"));
+  fs::remove_all(t.dir);
 }
 
 TEST(Sweep, ExtendsACaseThatTheOlderCriterionCalledSteadyAndKeepsOneThatTodaysCriterionDid) {
@@ -283,6 +311,7 @@ TEST(Sweep, AnExtensionCountsTheTransitsAlreadyTravelledAgainstTheMinimumButStil
   const SweepPlan p = loadSweep(kData / "tiny_sweep.toml", {"run.min_transits=10"});
   SweepOptions o;
   o.snapshots = false;
+  o.max_pieces = 2;
   ASSERT_EQ(runSweep(p, d, o).ran, 2);
   const auto first = readJson(d / "case-0000" / "summary.json");
   EXPECT_DOUBLE_EQ(first.at("min_transits_this_part").get<double>(), 10.0);
@@ -325,7 +354,7 @@ TEST(Sweep, AnExtensionKilledPartWayGoesOnFromItsProgressShapeAndKeepsItsEarlier
   leaveAsInterrupted(c0, t.plan, t.plan.cases[0]);  // the extension (piece 2), killed
   const SweepOutcome again = runSweep(t.plan, t.dir, t.options);
   EXPECT_EQ(again.resumed, 1);
-  EXPECT_EQ(again.extended, 1);  // case 1, finished, is extended again
+  EXPECT_EQ(again.extended, 0);  // case 1 has its max_pieces = 2 pieces
   const auto now = readJson(c0 / "summary.json");
   ASSERT_EQ(now.at("earlier_runs").size(), 1u);
   EXPECT_EQ(now["earlier_runs"][0].at("steps"), first.at("steps"));
@@ -469,7 +498,7 @@ TEST(Sweep, WithoutContinuationEachCaseIsAUnitAndTheCostliestRunsFirst) {
   // Steps per transit ~ cell radius / lattice velocity, and the velocity follows Ca: Ca 0.3
   // costs twice Ca 0.6, and the larger cell a little more. Index order would be 0, 1, 2, 3.
   EXPECT_EQ(started, (std::vector<std::string>{"case-0002", "case-0000", "case-0003", "case-0001"}));
-  EXPECT_TRUE(fs::exists(out / ".claims" / "run-c" / "case-0000"));
+  EXPECT_TRUE(fs::exists(out / ".claims" / "run-c" / "case-0000.piece-1"));
   // A second rank of the same run finds both claimed, and a single rank needs no token.
   o.rank = 0;
   EXPECT_EQ(runSweep(p, out, o).ran, 0);

@@ -79,6 +79,10 @@ inline constexpr double kResumeSettleTransits = 3.0;
 /// rbc_duct: the progress file that RunOptions::progress_every_transits writes.
 inline constexpr const char* kProgressShapeFile = "progress_shape.json";
 
+/// The finished pieces of a sweep case kept before its current one: case_dir/summary-1.json …
+/// summary-K.json (an extension renames the previous piece's summary.json to the next of these).
+int earlierPieces(const std::filesystem::path& case_dir);
+
 /// Reads out_dir/progress_shape.json into a ResumePoint (and its "resumed" list). Throws
 /// CaseError naming the file if it is unreadable or lacks the fields.
 RunOptions::ResumePoint resumePointFrom(const std::filesystem::path& progress_file);

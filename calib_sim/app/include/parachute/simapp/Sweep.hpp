@@ -33,7 +33,7 @@
 // unit instead of idling while another rank still has a column of expensive cases. The run
 // token is made by rank 0 and broadcast (parachute-sim does it over MPI); claims under any
 // other token are a killed run's and mean nothing (rank 0 removes them). Units: "column-<i>",
-// "case-XXXX", "refine-<N>-case-XXXX". Two sweeps must not run into one folder at once.
+// "case-XXXX.piece-<k>", "refine-<N>-case-XXXX". Two sweeps must not run into one folder at once.
 // Each rank runs its units one after another with `threads` OpenMP threads.
 
 #include <parachute/simapp/CaseConfig.hpp>
@@ -97,6 +97,11 @@ struct SweepOptions {
   /// earlier runs are kept as summary-<k>.json / run-<k>.log and listed in the new summary's
   /// `earlier_runs` (with the transits travelled so far in `transits_total`).
   bool extend_unsteady = false;
+  /// With extend_unsteady: a case is extended while it has fewer pieces than this (0: no bound),
+  /// and a case that ends unsteady during the run is extended in the same run (the next round),
+  /// so one command takes a sweep as far as the bound lets it. A case still unsteady after
+  /// max_pieces pieces is left for a person to look at (`parachute-sim status`).
+  int max_pieces = 4;
   /// Grid sequencing for the discretisation error: after the cases, every steady case is run
   /// again (each one by the rank that claims it) at each of these resolutions (lattice nodes across H, each
   /// larger than the case's), from its own final shape, into case-XXXX/refine-<N>/ (the same
