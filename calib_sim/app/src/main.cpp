@@ -10,11 +10,13 @@
 #include <parachute/simapp/SweepStatus.hpp>
 #include <parachute/simapp/Sweep.hpp>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <cstdlib>
 #include <iostream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -50,6 +52,20 @@ void printLine(const std::string& line) {
   std::printf("%s\n", line.c_str());
   std::fflush(stdout);
 }
+
+#ifdef PARACHUTE_HAVE_MPI
+// A rank that has run out of work waits for the others asleep: MPI_Barrier would poll, and burn
+// a core that a rank still computing (or another job) could use, for as long as a case takes.
+void waitForTheOtherRanks() {
+  MPI_Request all_here;
+  MPI_Ibarrier(MPI_COMM_WORLD, &all_here);
+  for (int done = 0;;) {
+    MPI_Test(&all_here, &done, MPI_STATUS_IGNORE);
+    if (done) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+}
+#endif
 
 // Launched by mpirun? (OpenMPI and PMIx set these.) A plain start runs as one rank without
 // initialising MPI, so `sweep` works on a machine without a launcher.
@@ -260,7 +276,7 @@ int main(int argc, char** argv) {
 #ifdef PARACHUTE_HAVE_MPI
       if (mpi) {
         if (rc != 0) MPI_Abort(MPI_COMM_WORLD, rc);
-        MPI_Barrier(MPI_COMM_WORLD);
+        waitForTheOtherRanks();
         MPI_Finalize();
       }
 #endif
