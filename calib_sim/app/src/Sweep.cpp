@@ -14,9 +14,11 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <toml++/toml.h>
@@ -127,7 +129,7 @@ class WorkClaims {
     const int fd = ::open(file.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
     if (fd < 0) {
       if (errno == EEXIST) return false;
-      throw CaseError("sweep: cannot create the claim " + file.string() + ": " + std::strerror(errno));
+      throw CaseError("cannot create the sweep claim " + file.string() + ": " + std::strerror(errno));
     }
     char host[256] = "?";
     ::gethostname(host, sizeof host - 1);
@@ -144,7 +146,7 @@ class WorkClaims {
   static void removeOthers(const fs::path& sweep_dir, const std::string& token) {
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(sweep_dir / ".claims", ec)) {
-      if (e.path().filename() != token) fs::remove_all(e.path(), ec);
+      if (e.path().filename() != token && e.path().filename() != "lock") fs::remove_all(e.path(), ec);
     }
   }
 
@@ -271,6 +273,34 @@ void refineSteadyCases(const SweepPlan& plan, const fs::path& dir, const SweepOp
 }
 
 }  // namespace
+
+SweepFolderLock::SweepFolderLock(const fs::path& sweep_dir) {
+  const fs::path file = sweep_dir / ".claims" / "lock";
+  fs::create_directories(file.parent_path());
+  fd_ = ::open(file.c_str(), O_CREAT | O_RDWR, 0644);
+  if (fd_ < 0) throw CaseError("cannot open the sweep lock " + file.string() + ": " + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int why = errno;
+    std::string holder(200, '\0');
+    const ssize_t n = ::pread(fd_, holder.data(), holder.size(), 0);
+    holder.resize(n > 0 ? static_cast<std::size_t>(n) : 0);
+    while (!holder.empty() && holder.back() == '\n') holder.pop_back();
+    ::close(fd_);
+    throw CaseError(sweep_dir.string() + " is in use by another sweep run (" +
+                    (why == EWOULDBLOCK ? "it holds " + file.string() + (holder.empty() ? "" : ", " + holder)
+                                        : std::string(std::strerror(why))) +
+                    "); one sweep at a time may run into a folder");
+  }
+  char host[256] = "?";
+  ::gethostname(host, sizeof host - 1);
+  const std::string who = "pid " + std::to_string(::getpid()) + " on " + host + "\n";
+  if (::ftruncate(fd_, 0) == 0) {
+    const ssize_t written = ::pwrite(fd_, who.data(), who.size(), 0);
+    (void)written;  // the lock is the flock; the text is for the message above
+  }
+}
+
+SweepFolderLock::~SweepFolderLock() { ::close(fd_); }
 
 std::string newSweepRunToken() {
   const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -410,7 +440,11 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
                     " ranks need one run token shared by all of them (SweepOptions::run_token)");
   }
   const std::string token = o.run_token.empty() ? newSweepRunToken() : o.run_token;
-  if (o.rank == 0) WorkClaims::removeOthers(dir, token);
+  std::optional<SweepFolderLock> folder_lock;
+  if (o.rank == 0) {
+    if (o.lock_folder) folder_lock.emplace(dir);
+    WorkClaims::removeOthers(dir, token);
+  }
   const WorkClaims claims(dir, token, o.rank);
 
   SweepOutcome out;

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <cstdlib>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -247,7 +248,20 @@ int main(int argc, char** argv) {
           SweepOptions o;
           o.rank = rank;
           o.ranks = ranks;
-          o.run_token = newSweepRunToken();  // rank 0's is the run's
+          // Rank 0 takes the folder's lock before any rank claims anything, then hands its run
+          // token to the others (an empty one if it could not: then every rank stops).
+          std::optional<SweepFolderLock> folder_lock;
+          std::string lock_failure;
+          o.run_token = newSweepRunToken();
+          if (rank == 0) {
+            try {
+              folder_lock.emplace(sweep_out);
+            } catch (const std::exception& e) {
+              lock_failure = e.what();
+              o.run_token.clear();
+            }
+          }
+          o.lock_folder = false;
 #ifdef PARACHUTE_HAVE_MPI
           if (mpi) {
             char token[64] = {};
@@ -256,6 +270,8 @@ int main(int argc, char** argv) {
             o.run_token = token;
           }
 #endif
+          if (!lock_failure.empty()) throw CaseError(lock_failure);
+          if (o.run_token.empty()) throw CaseError("rank 0 could not start the run (see its message)");
           o.threads = threads;
           o.snapshots = !no_snapshots;
           o.continuation = !no_continuation;

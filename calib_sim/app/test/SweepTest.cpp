@@ -474,6 +474,28 @@ TEST(Sweep, ARankLeavesAColumnThatAnotherRankOfTheRunClaimedAndTakesTheNext) {
   fs::remove_all(d);
 }
 
+TEST(Sweep, ASecondRunIntoAFolderInUseStopsNamingTheFolderAndTheHolder) {
+  const fs::path d = freshDir("in_use");
+  const SweepPlan p = loadSweep(kData / "tiny_sweep.toml");
+  SweepOptions o;
+  o.snapshots = false;
+  {
+    const SweepFolderLock running(d);  // another run, in this process for the test
+    try {
+      runSweep(p, d, o);
+      FAIL() << "ran beside another run";
+    } catch (const CaseError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(d.string() + " is in use by another sweep run"), std::string::npos) << what;
+      EXPECT_NE(what.find("pid " + std::to_string(::getpid())), std::string::npos) << what;
+    }
+    EXPECT_FALSE(fs::exists(d / "case-0000" / "run.log"));
+    EXPECT_THROW(SweepFolderLock{d}, CaseError);
+  }
+  EXPECT_EQ(runSweep(p, d, o).ran, 2);  // released with its holder
+  fs::remove_all(d);
+}
+
 TEST(Sweep, WithoutContinuationEachCaseIsAUnitAndTheCostliestRunsFirst) {
   const fs::path d = freshDir("units");
   fs::create_directories(d);

@@ -14,8 +14,9 @@ test -f "$out/case-0001/summary.json"
 ran=$(sed -n 's/^\[sweep [01]\/2\] done: ran \([0-9]*\) .*/\1/p' "$out.log" | awk '{s += $1} END {print s}')
 test "$ran" = 2 || { echo "the ranks ran $ran cases between them, not 2"; exit 1; }
 test "$(grep -c ': started$' "$out.log")" = 2
-test "$(ls "$out/.claims")" != "" && test "$(ls "$out/.claims" | wc -l)" = 1  # one token for both ranks
-test "$(ls "$out/.claims/"*/ | wc -l)" = 2
+test "$(ls -d "$out/.claims/"*/ | wc -l)" = 1  # one token folder for both ranks
+test "$(ls "$out/.claims/"*/ | wc -l)" = 2     # two claims in it
+test -f "$out/.claims/lock"                    # rank 0's folder lock (released at its exit)
 # A second run skips both.
 "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$sim" --threads 1 sweep "$sweep" --out "$out" \
   --no-snapshots > "$out.log2" 2>&1 || { cat "$out.log2"; exit 1; }

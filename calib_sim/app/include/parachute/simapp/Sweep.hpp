@@ -32,7 +32,8 @@
 // NFS v3 or later, the cluster case), so a rank that finishes early takes the next unclaimed
 // unit instead of idling while another rank still has a column of expensive cases. The run
 // token is made by rank 0 and broadcast (parachute-sim does it over MPI); claims under any
-// other token are a killed run's and mean nothing (rank 0 removes them). Units: "column-<i>",
+// other token are a killed run's and mean nothing (rank 0 removes them). Rank 0 holds
+// DIR/.claims/lock (SweepFolderLock) while the run lasts, so a second run into the folder stops. Units: "column-<i>",
 // "case-XXXX.piece-<k>", "refine-<N>-case-XXXX". Two sweeps must not run into one folder at once.
 // Each rank runs its units one after another with `threads` OpenMP threads.
 
@@ -79,6 +80,8 @@ SweepPlan loadSweep(const std::filesystem::path& file, const std::vector<std::st
 struct SweepOptions {
   int rank = 0;
   int ranks = 1;
+  /// Rank 0 takes the folder's SweepFolderLock for the run (false: the caller holds it already).
+  bool lock_folder = true;
   /// The same on every rank of one run, different for every run (newSweepRunToken() on rank 0,
   /// broadcast). Empty: runSweep makes one, which only a single rank may do (CaseError otherwise).
   std::string run_token;
@@ -124,6 +127,21 @@ struct SweepOutcome {
   int extended = 0;    ///< of those, unsteady cases run again from their own final shape
   int resumed = 0;     ///< of those, interrupted cases continued from their progress_shape.json
   int refined = 0;     ///< refinement runs (refine_resolutions) made by this rank
+};
+
+/// One sweep run at a time per folder: holds an exclusive flock on DIR/.claims/lock (with the
+/// holder's pid and host in it) until destroyed; the kernel drops it when the process ends, so a
+/// killed run leaves no stale lock. Throws CaseError naming the folder and the holder when
+/// another run has it. Rank 0 only; under MPI take it before the other ranks start claiming.
+class SweepFolderLock {
+ public:
+  explicit SweepFolderLock(const std::filesystem::path& sweep_dir);
+  ~SweepFolderLock();
+  SweepFolderLock(const SweepFolderLock&) = delete;
+  SweepFolderLock& operator=(const SweepFolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
 };
 
 /// A fresh run token: the clock in nanoseconds and the process id, as letters and digits only.
