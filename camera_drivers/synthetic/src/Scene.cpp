@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include "detail/Random.hpp"
@@ -86,6 +87,17 @@ std::vector<Point> resampleClosed(const std::vector<Point>& in, int n) {
 
 class Generator {
  public:
+  // True when a cell of eps at Ca_cell has a steady shape on the surface that fits the channel
+  // (with the roundest squareness, as checkPopulationAgainstSurface tests the widest cell).
+  bool shapes(double ca, double eps) const {
+    const surface::SurfaceForward f = surface_.forward(ca, eps);
+    if (!f.ok) return false;
+    Body b;
+    b.area_um2 = areaOf(eps);
+    b.squareness = kSquareness.back();
+    return widthAt(b, f.taylor_deformation) <= w_max_um_;
+  }
+
   Generator(const SceneConfig& c, const surface::CalibrationSurface& s,
             std::vector<SceneObject>& objects, std::vector<std::vector<Point>>& outlines)
       : c_(c), surface_(s), objects_(objects), outlines_(outlines), rng_(c.seed, 1),
@@ -638,6 +650,103 @@ double Trajectory::timeAtUm(double x_um) const noexcept {
   if (s <= 0.0) return arrival_time_s + s / v_entry_um_s;
   const double u = v_steady_um_s, v0 = v_entry_um_s, l = relax_um;
   return arrival_time_s + (l / u) * (s / l + std::log((u - (u - v0) * std::exp(-s / l)) / v0));
+}
+
+SceneConfig fitPopulationToSurface(SceneConfig c, const surface::CalibrationSurface& surface) {
+  double ca_min = std::numeric_limits<double>::infinity(), ca_max = 0.0;
+  for (const surface::SurfaceNode& n : surface.nodes()) {
+    if (!n.steady || !(n.cell_capillary_number > 0.0)) continue;
+    ca_min = std::min(ca_min, n.cell_capillary_number);
+    ca_max = std::max(ca_max, n.cell_capillary_number);
+  }
+  const std::string who = "calibration surface '" + surface.provenance().name + "'";
+  if (!(ca_max > ca_min)) throw SceneError(who + " has no range of Ca_cell to fit a population into");
+  constexpr int n = 48;
+  const double eps_min = surface.confinementMin(), eps_max = surface.confinementMax();
+  std::vector<SceneObject> no_objects;
+  std::vector<std::vector<Point>> outlines;
+  const Generator shaper(c, surface, no_objects, outlines);
+  const auto caAt = [&](double i) { return ca_min * std::pow(ca_max / ca_min, i / (n - 1)); };
+  const auto epsAt = [&](double j) { return eps_min + (eps_max - eps_min) * j / (n - 1); };
+  // bad: grid points where the surface gives no shape, or one too wide for the channel; sum: its
+  // 2-D prefix sum.
+  std::vector<char> bad(static_cast<std::size_t>(n * n), 0);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) bad[static_cast<std::size_t>(i * n + j)] = shaper.shapes(caAt(i), epsAt(j)) ? 0 : 1;
+  }
+  std::vector<int> sum(static_cast<std::size_t>((n + 1) * (n + 1)), 0);
+  const auto at = [&](int i, int j) -> int& { return sum[static_cast<std::size_t>(i * (n + 1) + j)]; };
+  struct Box {
+    int i0 = 0, i1 = -1, j0 = 0, j1 = -1;  // inclusive grid indices
+    int area() const { return (i1 - i0) * (j1 - j0); }
+  };
+  std::optional<Box> best;
+  for (;;) {
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) at(i + 1, j + 1) = bad[static_cast<std::size_t>(i * n + j)] + at(i, j + 1) + at(i + 1, j) - at(i, j);
+    }
+    const auto clean = [&](const Box& b) {
+      return at(b.i1 + 1, b.j1 + 1) - at(b.i0, b.j1 + 1) - at(b.i1 + 1, b.j0) + at(b.i0, b.j0) == 0;
+    };
+    Box top;
+    for (int i0 = 0; i0 < n; ++i0) {
+      for (int i1 = i0 + 2; i1 < n; ++i1) {
+        for (int j0 = 0; j0 < n; ++j0) {
+          for (int j1 = j0 + 2; j1 < n; ++j1) {
+            const Box b{i0, i1, j0, j1};
+            if (!clean(b)) break;  // a larger j1 holds the same bad point
+            if (b.area() > top.area()) top = b;
+          }
+        }
+      }
+    }
+    if (top.area() <= 0) break;
+    // It must also hold between its grid points: checked on a grid four times finer; a point
+    // that fails marks its nearest grid point bad, and the search runs again.
+    constexpr int k = 4;
+    bool holds = true;
+    for (int a = 0; a <= k * (top.i1 - top.i0) && holds; ++a) {
+      for (int b = 0; b <= k * (top.j1 - top.j0) && holds; ++b) {
+        if (shaper.shapes(caAt(top.i0 + a / double(k)), epsAt(top.j0 + b / double(k)))) continue;
+        holds = false;
+        const int i = top.i0 + (a + k / 2) / k, j = top.j0 + (b + k / 2) / k;
+        bad[static_cast<std::size_t>(i * n + j)] = 1;
+      }
+    }
+    if (holds) {
+      best = top;
+      break;
+    }
+  }
+  if (!best) {
+    throw SceneError(who + " covers no rectangle of Ca_cell x eps to fit a population into (" + num(ca_min) + ".." +
+                     num(ca_max) + " x " + num(eps_min) + ".." + num(eps_max) + " searched)");
+  }
+  const double ca_lo = caAt(best->i0), ca_hi = caAt(best->i1);
+  const double eps_lo = epsAt(best->j0), eps_hi = epsAt(best->j1);
+  c.confinement_mean = 0.5 * (eps_lo + eps_hi);
+  c.confinement_sd = (eps_hi - eps_lo) / (2.0 * kConfinementTruncation);
+  // Ca_cell = eta U_cell / mu_s spans [ca_lo, ca_hi] when U_cell spans a ratio v and mu_s the
+  // ratio gsd^(2 k) with v * gsd^(2 k) = ca_hi / ca_lo, about the geometric centre.
+  const double ratio = ca_hi / ca_lo;
+  const double gsd_half = std::pow(ratio, 1.0 / (4.0 * kShearTruncation));
+  c.shear_modulus_gsd = std::min(c.shear_modulus_gsd, gsd_half);
+  const double velocity_ratio = ratio / std::pow(c.shear_modulus_gsd, 2.0 * kShearTruncation);
+  const double ca_centre = std::sqrt(ca_lo * ca_hi);
+  // U_cell [mm/s] = Ca_cell mu_s [uN/m] / eta [mPa s]
+  const double u_centre_mm_s = ca_centre * c.shear_modulus_gmean_uN_m / c.viscosity_mPa_s;
+  c.cell_velocity_min_mm_s = u_centre_mm_s / std::sqrt(velocity_ratio);
+  c.cell_velocity_max_mm_s = u_centre_mm_s * std::sqrt(velocity_ratio);
+  validate(c);
+  return c;
+}
+
+std::string describePopulation(const SceneConfig& c) {
+  return "eps " + num(c.confinement_mean) + " +- " + num(c.confinement_sd) + " (" +
+         num(c.confinement_mean - kConfinementTruncation * c.confinement_sd) + ".." +
+         num(c.confinement_mean + kConfinementTruncation * c.confinement_sd) + "), U_cell " +
+         num(c.cell_velocity_min_mm_s) + ".." + num(c.cell_velocity_max_mm_s) + " mm/s, mu_s gmean " +
+         num(c.shear_modulus_gmean_uN_m) + " uN/m gsd " + num(c.shear_modulus_gsd);
 }
 
 std::shared_ptr<const Scene> Scene::generate(const SceneConfig& config,

@@ -31,7 +31,7 @@ synthetic::SceneConfig sceneConfigFromUri(const CameraUri& uri) {
                    "eps_mean", "eps_sd", "u_min_mm_s", "u_max_mm_s", "offset_sd_um", "relax_um",
                    "viscosity_mPa_s", "clutter", "debris_per_s", "platelets_per_s", "doublets_per_s",
                    "tumblers_per_s", "close_pairs_per_s", "wall_debris", "bit_depth", "exposure_us", "noise",
-                   "full_well_e", "read_noise_e", "psf_um", "drift", "paced"});
+                   "full_well_e", "read_noise_e", "psf_um", "drift", "paced", "population"});
   synthetic::SceneConfig c;
   c.frame_rate_hz = uri.getDouble("fps", c.frame_rate_hz);
   c.duration_s = uri.getDouble("duration_s", c.duration_s);
@@ -72,6 +72,10 @@ synthetic::SceneConfig sceneConfigFromUri(const CameraUri& uri) {
   c.read_noise_e = uri.getDouble("read_noise_e", c.read_noise_e);
   c.psf_sigma_um = uri.getDouble("psf_um", c.psf_sigma_um);
   c.drift_amplitude_rel = uri.getDouble("drift", c.drift_amplitude_rel);
+  const std::string population = uri.get("population").value_or("given");
+  if (population != "given" && population != "fit") {
+    throw CameraError("camera '" + uri.text + "': parameter population=" + population + " must be given or fit");
+  }
   try {
     synthetic::validate(c);
   } catch (const synthetic::SceneError& e) {
@@ -80,29 +84,43 @@ synthetic::SceneConfig sceneConfigFromUri(const CameraUri& uri) {
   return c;
 }
 
+synthetic::SceneConfig sceneConfigFromUri(const CameraUri& uri, const surface::CalibrationSurface& surface) {
+  const synthetic::SceneConfig c = sceneConfigFromUri(uri);
+  if (uri.get("population").value_or("given") != "fit") return c;
+  try {
+    return synthetic::fitPopulationToSurface(c, surface);
+  } catch (const synthetic::SceneError& e) {
+    throw CameraError("camera '" + uri.text + "': " + e.what());
+  }
+}
+
 std::unique_ptr<Camera> openSyntheticCamera(const CameraUri& uri) {
-  const synthetic::SceneConfig config = sceneConfigFromUri(uri);
   const bool paced = uri.getBool("paced", true);
   std::shared_ptr<const synthetic::Scene> scene;
+  std::string model = "Parachute synthetic camera";
   try {
-    if (const auto path = uri.get("surface"); path && !path->empty()) {
-      scene = synthetic::Scene::generate(config, surface::CalibrationSurface::load(*path));
-    } else {
-      scene = synthetic::Scene::generate(config, surface::makeAnalyticSurface());
+    const auto path = uri.get("surface");
+    const surface::CalibrationSurface surf = path && !path->empty() ? surface::CalibrationSurface::load(*path)
+                                                                    : surface::makeAnalyticSurface();
+    const synthetic::SceneConfig config = sceneConfigFromUri(uri, surf);
+    if (uri.get("population") == "fit") {
+      model += "; population fitted to surface '" + surf.provenance().name + "': " + synthetic::describePopulation(config);
     }
+    scene = synthetic::Scene::generate(config, surf);
   } catch (const surface::SurfaceError& e) {
     throw CameraError("camera '" + uri.text + "': " + e.what());
   } catch (const synthetic::SceneError& e) {
     throw CameraError("camera '" + uri.text + "': " + e.what());
   }
-  return std::make_unique<SyntheticCamera>(std::move(scene), paced, uri.text);
+  return std::make_unique<SyntheticCamera>(std::move(scene), paced, uri.text, std::move(model));
 }
 
-SyntheticCamera::SyntheticCamera(std::shared_ptr<const synthetic::Scene> scene, bool paced, std::string uri)
+SyntheticCamera::SyntheticCamera(std::shared_ptr<const synthetic::Scene> scene, bool paced, std::string uri,
+                                 std::string model)
     : scene_(std::move(scene)), paced_(paced) {
   const synthetic::SceneConfig& c = scene_->config();
   info_.uri = std::move(uri);
-  info_.model = "Parachute synthetic camera";
+  info_.model = std::move(model);
   info_.sensor_width = c.roi_width_px;
   info_.sensor_height = c.roi_height_px;
   info_.native_format = formatFor(c.bit_depth);

@@ -254,6 +254,61 @@ TEST(Scene, NodeSilhouettesOfTheSurfaceShapeTheCellsWithExactTaAndArea) {
   EXPECT_GT(checked, 50);
 }
 
+// The analytic surface with only a block of its nodes steady (sizes 0.95-1.15, Ca 0.3-1.0):
+// a domain much narrower than the default population, as a simulated surface's can be.
+parachute::surface::CalibrationSurface narrowSurface() {
+  const auto base = parachute::surface::makeAnalyticSurface();
+  std::vector<parachute::surface::SurfaceNode> nodes = base.nodes();
+  for (auto& n : nodes) {
+    n.steady = n.size_confinement >= 0.95 && n.size_confinement <= 1.15 && n.capillary_number >= 0.3 &&
+               n.capillary_number <= 1.0;
+  }
+  auto p = base.provenance();
+  p.name = "narrow";
+  return parachute::surface::CalibrationSurface::fromNodes(base.capillaryAxis(), base.sizeAxis(), nodes, p);
+}
+
+TEST(Scene, AFittedPopulationLiesInsideANarrowSurfaceAndKeepsItsMeanShearModulus) {
+  const auto surface = narrowSurface();
+  try {
+    Scene::generate(cleanConfig(), surface);
+    FAIL() << "the default population fits the narrow surface; the test needs one it does not";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("calibration surface 'narrow'"), std::string::npos) << e.what();
+  }
+  const SceneConfig fitted = fitPopulationToSurface(cleanConfig(), surface);
+  EXPECT_EQ(fitted.shear_modulus_gmean_uN_m, cleanConfig().shear_modulus_gmean_uN_m);
+  EXPECT_LE(fitted.shear_modulus_gsd, cleanConfig().shear_modulus_gsd);
+  EXPECT_GT(fitted.shear_modulus_gsd, 1.0);
+  EXPECT_GT(fitted.confinement_sd, 0.0);
+  EXPECT_GE(fitted.confinement_mean - 3.0 * fitted.confinement_sd, surface.confinementMin());
+  EXPECT_LE(fitted.confinement_mean + 3.0 * fitted.confinement_sd, surface.confinementMax());
+  double ca_lo = 1e9, ca_hi = 0.0;
+  for (const auto& n : surface.nodes()) {
+    if (!n.steady) continue;
+    ca_lo = std::min(ca_lo, n.cell_capillary_number);
+    ca_hi = std::max(ca_hi, n.cell_capillary_number);
+  }
+  const auto scene = Scene::generate(fitted, surface);  // refused unless every cell has a shape
+  const auto cells = cellsOf(*scene);
+  ASSERT_GT(cells.size(), 50u);
+  double seen_lo = 1e9, seen_hi = 0.0;
+  for (const SceneObject* o : cells) {
+    EXPECT_GE(o->truth.cell_capillary_number, ca_lo * (1 - 1e-12));
+    EXPECT_LE(o->truth.cell_capillary_number, ca_hi * (1 + 1e-12));
+    EXPECT_TRUE(surface.forward(o->truth.cell_capillary_number, o->truth.confinement).ok);
+    seen_lo = std::min(seen_lo, o->truth.cell_capillary_number);
+    seen_hi = std::max(seen_hi, o->truth.cell_capillary_number);
+  }
+  // Not a token population: the cells span a good part of the nodes' Ca_cell range.
+  EXPECT_GT(std::log(seen_hi / seen_lo), 0.3 * std::log(ca_hi / ca_lo)) << seen_lo << ".." << seen_hi;
+  // On a surface that covers the default population the fit only moves it inside the domain's
+  // largest rectangle; the mean mu_s stays.
+  const SceneConfig on_full = fitPopulationToSurface(cleanConfig(), demoSurface());
+  EXPECT_EQ(on_full.shear_modulus_gmean_uN_m, 13.0);
+  EXPECT_NO_THROW(Scene::generate(on_full, demoSurface()));
+}
+
 void expectSceneError(SceneConfig c, const std::string& needle) {
   try {
     Scene::generate(c, demoSurface());

@@ -54,6 +54,21 @@ TEST(SyntheticCamera, BadUriParametersAreRefusedNamingTheKey) {
   expectError("synthetic:?eps_mean=1.3&eps_sd=0.02", "cannot fit");
   expectError("synthetic:?surface=/nonexistent/surface.h5", "surface");
   expectError("synthetic:?clutter=-1", "clutter");
+  expectError("synthetic:?population=auto", "population=auto");
+}
+
+TEST(SyntheticCamera, AFittedPopulationIsMovedInsideTheSurfaceAndSaidInTheModel) {
+  const auto given = open("synthetic:?duration_s=0.5&paced=false");
+  const auto fitted = open("synthetic:?duration_s=0.5&paced=false&population=fit");
+  EXPECT_EQ(given->info().model, "Parachute synthetic camera");
+  EXPECT_NE(fitted->info().model.find("population fitted to surface 'analytic-demo'"), std::string::npos)
+      << fitted->info().model;
+  const auto& g = dynamic_cast<SyntheticCamera&>(*given).scene().config();
+  const auto& f = dynamic_cast<SyntheticCamera&>(*fitted).scene().config();
+  EXPECT_EQ(f.shear_modulus_gmean_uN_m, g.shear_modulus_gmean_uN_m);
+  EXPECT_NE(f.confinement_mean, g.confinement_mean);  // moved: the default reaches 1.235, wider than fits
+  EXPECT_NE(f.cell_velocity_max_mm_s, g.cell_velocity_max_mm_s);
+  EXPECT_NE(fitted->info().model.find(parachute::synthetic::describePopulation(f)), std::string::npos);
 }
 
 TEST(SyntheticCamera, GrabDeliversFramesWithIncreasingIdsAndTimestampsUntilTheSceneEnds) {

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "parachute/daemon/DaemonConfig.hpp"
 
+#include "parachute/camera/CameraUri.hpp"
+
 #include <toml++/toml.h>
 
 #include <charconv>
@@ -541,6 +543,20 @@ SurfaceChoice chooseSurface(const SurfaceConfig& config, const std::vector<std::
   }
   return {{}, "analytic demo surface (no shipped surfaces/default.h5 found; a known test function, "
               "NOT a physical calibration)"};
+}
+
+std::string effectiveCameraUri(const std::string& uri, const SurfaceChoice& surface) {
+  const camera::CameraUri parsed = camera::CameraUri::parse(uri);
+  if (parsed.scheme != "synthetic" || surface.file.empty() || parsed.get("surface")) return uri;
+  const std::string file = std::filesystem::absolute(surface.file).string();
+  if (file.find_first_of("&?") != std::string::npos) return uri;
+  std::string out = uri + (uri.find('?') == std::string::npos ? "?" : uri.back() == '?' ? "" : "&") + "surface=" + file;
+  bool population_given = false;
+  for (const char* key : {"population", "mu_gsd", "eps_mean", "eps_sd", "u_min_mm_s", "u_max_mm_s"}) {
+    population_given = population_given || parsed.get(key).has_value();
+  }
+  if (!population_given) out += "&population=fit";
+  return out;
 }
 
 bool anyCameraSetting(const CameraConfig& c) {

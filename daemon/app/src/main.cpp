@@ -133,7 +133,7 @@ int runDaemon(const daemon::DaemonConfig& cfg) {
   for (const auto& w : surf->warnings()) std::fprintf(stderr, "parachuted: warning: surface: %s\n", w.c_str());
 
   // Camera.
-  std::unique_ptr<camera::Camera> cam = camera::openCamera(cfg.camera.uri);
+  std::unique_ptr<camera::Camera> cam = camera::openCamera(daemon::effectiveCameraUri(cfg.camera.uri, choice));
   if (daemon::anyCameraSetting(cfg.camera))
     cam->configure(daemon::cameraSettings(cfg.camera, cam->settings()));
   const auto& info = cam->info();

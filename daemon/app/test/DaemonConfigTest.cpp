@@ -249,6 +249,28 @@ TEST(DaemonConfig, ChoosesTheShippedSurfaceWhenPresentElseTheAnalyticOne) {
   EXPECT_EQ(chooseSurface(SurfaceConfig{"my.h5"}, {dir}).file, fs::path("my.h5"));
 }
 
+TEST(DaemonConfig, TheSyntheticCameraRendersWithTheDaemonsSurfaceFileAndFitsItsPopulation) {
+  const SurfaceChoice file{"/data/surfaces/default.h5", "shipped"};
+  const SurfaceChoice analytic{{}, "analytic"};
+  EXPECT_EQ(effectiveCameraUri("synthetic:", file), "synthetic:?surface=/data/surfaces/default.h5&population=fit");
+  EXPECT_EQ(effectiveCameraUri("synthetic:?duration_s=2", file),
+            "synthetic:?duration_s=2&surface=/data/surfaces/default.h5&population=fit");
+  EXPECT_EQ(effectiveCameraUri("synthetic:?", file), "synthetic:?surface=/data/surfaces/default.h5&population=fit");
+  // mu_gmean_uN_m is kept by the fit; a key the fit would move keeps the population as given.
+  EXPECT_EQ(effectiveCameraUri("synthetic:?mu_gmean_uN_m=8", file),
+            "synthetic:?mu_gmean_uN_m=8&surface=/data/surfaces/default.h5&population=fit");
+  EXPECT_EQ(effectiveCameraUri("synthetic:?eps_mean=1", file), "synthetic:?eps_mean=1&surface=/data/surfaces/default.h5");
+  // Left alone: a surface of its own, the analytic surface, other cameras, a path a URI cannot carry.
+  EXPECT_EQ(effectiveCameraUri("synthetic:?surface=other.h5", file), "synthetic:?surface=other.h5");
+  EXPECT_EQ(effectiveCameraUri("synthetic:", analytic), "synthetic:");
+  EXPECT_EQ(effectiveCameraUri("tiff:/x/run.tif", file), "tiff:/x/run.tif");
+  EXPECT_EQ(effectiveCameraUri("synthetic:", SurfaceChoice{"/a&b/s.h5", ""}), "synthetic:");
+  // A relative surface path becomes absolute (the camera opens it, wherever it runs from).
+  std::string expected = "synthetic:?surface=";
+  expected.append(fs::absolute("s.h5").string()).append("&population=fit");
+  EXPECT_EQ(effectiveCameraUri("synthetic:", SurfaceChoice{"s.h5", ""}), expected);
+}
+
 TEST(DaemonConfig, EveryKeyIsDocumentedWithTypeAndDefault) {
   std::set<std::string> names;
   for (const auto& k : configKeys()) {

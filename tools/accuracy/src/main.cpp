@@ -7,6 +7,7 @@
 //
 // See docs/accuracy.md for what each number means.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -41,10 +42,12 @@ std::vector<fs::path> dataDirs() {
 }
 
 // Scene from the defaults plus "key=value" pairs in the synthetic camera's URI vocabulary.
-synthetic::SceneConfig sceneFrom(int cells, std::uint64_t seed, const std::vector<std::string>& keys) {
+// With --scene population=fit, moved inside what `surface` covers.
+synthetic::SceneConfig sceneFrom(int cells, std::uint64_t seed, const std::vector<std::string>& keys,
+                                 const surface::CalibrationSurface& surface) {
   std::string uri = "synthetic:?cells=" + std::to_string(cells) + "&seed=" + std::to_string(seed);
   for (const std::string& k : keys) uri += "&" + k;
-  return camera::sceneConfigFromUri(camera::CameraUri::parse(uri));
+  return camera::sceneConfigFromUri(camera::CameraUri::parse(uri), surface);
 }
 
 nlohmann::json modelJson(const pipeline::ShapeCorrectionModel& m) {
@@ -153,8 +156,13 @@ int main(int argc, char** argv) {
 
     if (!fit_file.empty()) {
       const int n = cells_given ? cells : 3000;
-      const synthetic::SceneConfig base = sceneFrom(n, seed, scene_keys);
-      const synthetic::SceneConfig scene = accuracy::calibrationScene(n, seed + 1000, base);
+      const synthetic::SceneConfig base = sceneFrom(n, seed, scene_keys, surf);
+      synthetic::SceneConfig scene = accuracy::calibrationScene(n, seed + 1000, base);
+      // The calibration population is a little wider than the scene's; fitted again, it stays
+      // inside a surface that the scene's population had to be fitted to.
+      if (std::find(scene_keys.begin(), scene_keys.end(), "population=fit") != scene_keys.end()) {
+        scene = synthetic::fitPopulationToSurface(scene, surf);
+      }
       pipeline::PipelineConfig p = cfg.pipeline;
       std::fprintf(stderr, "parachute-bench-accuracy: calibration run of %d cells (seed %llu)...\n", n,
                    static_cast<unsigned long long>(scene.seed));
@@ -171,7 +179,7 @@ int main(int argc, char** argv) {
 
     if (!sweep.empty()) {
       const int n = cells_given ? cells : 400;
-      const synthetic::SceneConfig base = sceneFrom(n, seed, scene_keys);
+      const synthetic::SceneConfig base = sceneFrom(n, seed, scene_keys, surf);
       auto points = accuracy::sweepPoints(sweep, base);
       std::printf("sweep %s, %d cells per point\n", sweep.c_str(), n);
       std::printf("%-16s %8s %8s %8s %8s %9s %9s %9s %9s %9s %9s %8s\n", "point", "in_view", "recall", "false",
@@ -205,7 +213,7 @@ int main(int argc, char** argv) {
       out["sweep"] = sweep;
       out["points"] = std::move(rows);
     } else {
-      const synthetic::SceneConfig scene = sceneFrom(cells, seed, scene_keys);
+      const synthetic::SceneConfig scene = sceneFrom(cells, seed, scene_keys, surf);
       accuracy::RunOutput raw;
       pipeline::ShapeCorrection posthoc;
       if (!builtin && fits(correction, scene)) posthoc = correction;

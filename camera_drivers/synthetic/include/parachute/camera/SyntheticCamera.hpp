@@ -11,7 +11,10 @@
 //   geometry   width, height (px), pixel_size_um, channel_um, entrance_x_px (may be < 0:
 //              entrance upstream of the view), channel_y_px (channel axis; default: centre)
 //   cells      mu_gmean_uN_m, mu_gsd, eps_mean, eps_sd, u_min_mm_s, u_max_mm_s,
-//              offset_sd_um, relax_um, viscosity_mPa_s
+//              offset_sd_um, relax_um, viscosity_mPa_s, population (given: as set, refused
+//              when the surface cannot shape it; fit: eps, U_cell and mu_gsd moved inside what
+//              the surface covers, mu_gmean kept: synthetic::fitPopulationToSurface; info().model
+//              then says the fitted ranges)
 //   clutter    clutter (scales every clutter rate; 0 = clean scene), debris_per_s,
 //              platelets_per_s, doublets_per_s, tumblers_per_s, close_pairs_per_s, wall_debris
 //   imaging    bit_depth (8, 12, 16), exposure_us (strobe: motion blur), noise (scale of shot and
@@ -44,6 +47,9 @@ std::unique_ptr<Camera> openSyntheticCamera(const CameraUri& uri);
 /// The scene configuration a "synthetic:?..." URI describes (exposed for tools and tests).
 /// Throws CameraError naming the URI and key on a malformed or out-of-range value.
 synthetic::SceneConfig sceneConfigFromUri(const CameraUri& uri);
+/// The same, for cells shaped by `surface`: with population=fit, the population moved inside
+/// what the surface covers (synthetic::fitPopulationToSurface). Throws CameraError.
+synthetic::SceneConfig sceneConfigFromUri(const CameraUri& uri, const surface::CalibrationSurface& surface);
 
 /// A Camera over a synthetic Scene. The sensor is the scene's view (config.roi_width_px x
 /// roi_height_px); configure() may choose a sub-ROI, the pixel format, the exposure (motion blur)
@@ -57,7 +63,9 @@ class SyntheticCamera final : public Camera {
   /// `paced`: live camera (grab() sleeps until the frame is due; frames that could not be
   /// rendered in time are skipped, as a real camera's overrun would, and counted).
   /// Throws CameraError when the scene cannot be rendered with these settings.
-  SyntheticCamera(std::shared_ptr<const synthetic::Scene> scene, bool paced, std::string uri);
+  /// `model`: what info().model says.
+  SyntheticCamera(std::shared_ptr<const synthetic::Scene> scene, bool paced, std::string uri,
+                  std::string model = "Parachute synthetic camera");
   ~SyntheticCamera() override;
 
   const CameraInfo& info() const noexcept override { return info_; }

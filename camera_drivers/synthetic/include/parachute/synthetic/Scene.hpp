@@ -120,6 +120,21 @@ struct ObjectState {
   double angle_rad = 0.0;          ///< of the (leading) body at t
 };
 
+/// The population of `config` moved inside what `surface` can shape, for a scene that must run
+/// on whatever surface it is given (the daemon's demo on the shipped surface). Finds the largest
+/// rectangle in (ln Ca_cell, eps) whose points surface.forward() answers with a cell that fits
+/// the channel (a 48 x 48 grid over
+/// the nodes' Ca_cell range and the table's eps range, then checked on a finer grid), and sets
+/// confinement_mean/sd to span its eps range (+-3 SD) and the velocity range and
+/// shear_modulus_gsd to span its Ca_cell range: the spread of mu_s takes at most half of the
+/// log range, never more than the configured gsd; shear_modulus_gmean_uN_m is kept, so the
+/// cells' known mu_s stays where the user put it. Everything else is unchanged. Throws
+/// SceneError naming the surface when it covers no rectangle of at least 3 x 3 grid points.
+SceneConfig fitPopulationToSurface(SceneConfig config, const surface::CalibrationSurface& surface);
+
+/// One line: the population's eps, U_cell and mu_s ranges, e.g. for a log.
+std::string describePopulation(const SceneConfig& config);
+
 class Scene {
  public:
   /// Generates the scene. Throws SceneError for an invalid config, a surface that cannot give

@@ -150,6 +150,16 @@ struct SurfaceChoice {
 /// "analytic:": analytic; else the file itself (not checked here; load() reports it).
 SurfaceChoice chooseSurface(const SurfaceConfig& config, const std::vector<std::filesystem::path>& search_dirs);
 
+/// The camera URI the daemon opens: `uri` as configured, except that a synthetic camera given no
+/// `surface` renders with the daemon's own surface file, so that the demo's cells are shaped by
+/// the calibration that measures them (a cell shaped by another surface would be measured
+/// wrongly or not at all), and, when no population key (population, mu_gsd, eps_mean, eps_sd,
+/// u_min_mm_s, u_max_mm_s) is set either, with population=fit: its population moved inside
+/// what that surface covers (synthetic::fitPopulationToSurface). Unchanged for the analytic
+/// surface, for every other camera, and for a surface path that a URI cannot carry ('&', '?').
+/// Throws CameraError on a malformed URI.
+std::string effectiveCameraUri(const std::string& uri, const SurfaceChoice& surface);
+
 /// Turns a pipeline std::invalid_argument ("<table>.<key> = <value>: ...") into a ConfigError
 /// that also names where the key was set.
 ConfigError explainInvalid(const DaemonConfig& config, const std::string& pipeline_message);
