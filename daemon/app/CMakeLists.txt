@@ -22,7 +22,8 @@ if(TARGET parachute_cameras)
   install(TARGETS parachuted RUNTIME DESTINATION bin)
   install(FILES parachuted.toml DESTINATION share/parachute)
   # The shipped calibration surface, where the daemon's dataDirs() looks for "default".
-  install(FILES ${PROJECT_SOURCE_DIR}/data/surfaces/default.h5 DESTINATION share/parachute/surfaces OPTIONAL)
+  install(FILES ${PROJECT_SOURCE_DIR}/data/surfaces/default.h5 ${PROJECT_SOURCE_DIR}/data/surfaces/default.shape-correction.json
+          DESTINATION share/parachute/surfaces OPTIONAL)
 else()
   message(STATUS "parachuted skipped: camera factory (parachute::cameras) is not there yet")
 endif()

@@ -17,7 +17,7 @@ target_sources(parachute_pipeline PRIVATE
 target_include_directories(parachute_pipeline PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(parachute_pipeline
   PUBLIC parachute::camera_api parachute::results parachute::surface
-  PRIVATE parachute::spsc Threads::Threads parachute::warnings)
+  PRIVATE parachute::spsc nlohmann_json::nlohmann_json Threads::Threads parachute::warnings)
 
 if(PARACHUTE_BUILD_TESTS)
   add_executable(parachute_pipeline_test

@@ -2,8 +2,11 @@
 // The pixelation/blur correction: the fit recovers a known bias, the correction is the identity
 // outside its validity box, and the shipped default is sane.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <random>
 #include <stdexcept>
 
@@ -86,6 +89,47 @@ TEST(ShapeCorrection, DefaultForSyntheticOpticsIsSmallAndCoversADonor) {
   EXPECT_LT(std::abs(out.confinement - 1.04), 0.03);
   EXPECT_GT(c.model().ta_residual_sd, 0.0);
   EXPECT_LT(c.model().ta_residual_sd, 0.02);
+}
+
+TEST(ShapeCorrection, AModelFileReadsBackAndAPipelineUsesItOnlyAtItsPixelSize) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("parachute_shape_model_" +
+                                                                               std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  ShapeCorrectionModel m = ShapeCorrection::defaultForSyntheticOptics().model();
+  m.ta[1] = 0.0125;
+  m.description = "a test model";
+  const auto file = dir / "model.json";
+  saveShapeCorrectionModel(m, file);
+  const ShapeCorrectionModel back = loadShapeCorrectionModel(file);
+  EXPECT_EQ(back.ta, m.ta);
+  EXPECT_EQ(back.radius, m.radius);
+  EXPECT_EQ(back.radius_max_px, m.radius_max_px);
+  EXPECT_EQ(back.residual_correlation, m.residual_correlation);
+  EXPECT_EQ(back.description, "a test model");
+  // A pipeline at the model's pixel size uses it; at another one it refuses, naming the key.
+  EXPECT_EQ(shapeCorrectionFor(true, m.pixel_size_um, file.string(), nullptr).model().ta[1], 0.0125);
+  try {
+    shapeCorrectionFor(true, 2.0 * m.pixel_size_um, file.string(), nullptr);
+    ADD_FAILURE() << "used a model for another pixel size";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("measurement.shape_correction_file = " + file.string()), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("geometry.pixel_size_um"), std::string::npos) << e.what();
+  }
+  // "" and "builtin" are the built-in model; off is off, whatever the file.
+  EXPECT_EQ(shapeCorrectionFor(true, m.pixel_size_um, "builtin", nullptr).model().ta,
+            ShapeCorrection::defaultForSyntheticOptics().model().ta);
+  EXPECT_FALSE(shapeCorrectionFor(false, m.pixel_size_um, file.string(), nullptr).enabled());
+  // A file that is not a model names itself and the missing field.
+  std::ofstream(dir / "bad.json") << "{\"ta\": [0, 0, 0, 0, 0, 0]}";
+  try {
+    loadShapeCorrectionModel(dir / "bad.json");
+    ADD_FAILURE() << "read a file without radius";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find((dir / "bad.json").string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("radius"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(loadShapeCorrectionModel(dir / "none.json"), std::invalid_argument);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -260,6 +260,7 @@ std::vector<Entry> buildEntries() {
   v.push_back(dbl("measurement.viscosity_mPa_s", "mPa s", "eta of the suspending medium (> 0); PBS at room temperature ~1", REF(pipeline.measurement.viscosity_mPa_s)));
   v.push_back(boolean("measurement.publish_trajectory", "publish each measured cell's trajectory points", REF(pipeline.measurement.publish_trajectory)));
   v.push_back(boolean("measurement.shape_correction", "correct Ta, eps and area for the pixel grid and optics (0.325 um/px model; docs/accuracy.md)", REF(pipeline.measurement.shape_correction)));
+  v.push_back(str("measurement.shape_correction_file", "with shape_correction: \"\" = the model that comes with the surface file (SURFACE.shape-correction.json beside it) if there is one, else the built-in model; \"builtin\"; or a model file from parachute-bench-accuracy --fit-correction", REF(pipeline.measurement.shape_correction_file)));
   // [ring]
   v.push_back(integer("ring.slot_count", "frames", "preallocated frame slots, in [2, 65536]; 0 = automatic: 128 for replay (fewer for frames over 2 MB: 256 MB of slots, at least 8), 200 ms of frames for a live camera (at least 64, at most 1 GiB)", REF(pipeline.ring.slot_count)));
   v.push_back(integer("ring.max_frame_width_px", "px", "slot capacity; 0 = the camera's frame size", REF(pipeline.ring.max_frame_width_px)));
@@ -557,6 +558,26 @@ std::string effectiveCameraUri(const std::string& uri, const SurfaceChoice& surf
   }
   if (!population_given) out += "&population=fit";
   return out;
+}
+
+std::filesystem::path shapeCorrectionBeside(const std::filesystem::path& surface_file) {
+  std::filesystem::path p = surface_file;
+  p.replace_extension(".shape-correction.json");
+  return p;
+}
+
+ShapeCorrectionChoice chooseShapeCorrection(const pipeline::MeasurementConfig& m, const SurfaceChoice& surface) {
+  if (!m.shape_correction) return {"", "off (measurement.shape_correction = false)"};
+  if (m.shape_correction_file == "builtin") return {"", "built-in model (measurement.shape_correction_file = \"builtin\")"};
+  if (!m.shape_correction_file.empty()) {
+    return {m.shape_correction_file, "model file '" + m.shape_correction_file + "' (measurement.shape_correction_file)"};
+  }
+  if (!surface.file.empty()) {
+    const std::filesystem::path beside = shapeCorrectionBeside(surface.file);
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(beside, ec)) return {beside.string(), "the surface's model '" + beside.string() + "'"};
+  }
+  return {"", "built-in model"};
 }
 
 bool anyCameraSetting(const CameraConfig& c) {

@@ -120,7 +120,7 @@ class DurationTimer {
   std::thread thread_;
 };
 
-int runDaemon(const daemon::DaemonConfig& cfg) {
+int runDaemon(daemon::DaemonConfig cfg) {  // by value: the shape correction is resolved into it
   // Surface.
   const daemon::SurfaceChoice choice = daemon::chooseSurface(cfg.surface, dataDirs());
   std::optional<surface::CalibrationSurface> surf;
@@ -145,6 +145,13 @@ int runDaemon(const daemon::DaemonConfig& cfg) {
                  "parachuted: warning: camera '%s' reports %.4g um/px but geometry.pixel_size_um = %.4g "
                  "(the configured value is used)\n",
                  info.uri.c_str(), info.pixel_size_um, px);
+
+  // The shape correction: the surface's own model when it has one.
+  const daemon::ShapeCorrectionChoice correction = daemon::chooseShapeCorrection(cfg.pipeline.measurement, choice);
+  // Recorded as chosen (the results file's configuration says which model measured the cells).
+  cfg.pipeline.measurement.shape_correction_file =
+      !correction.file.empty() ? correction.file : cfg.pipeline.measurement.shape_correction ? "builtin" : "";
+  std::fprintf(stderr, "parachuted: shape correction: %s\n", correction.description.c_str());
 
   // Hub and pipeline (the pipeline checks the configuration against the frame size).
   sinks::SinkHubOptions hub_options;

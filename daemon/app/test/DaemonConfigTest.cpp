@@ -271,6 +271,28 @@ TEST(DaemonConfig, TheSyntheticCameraRendersWithTheDaemonsSurfaceFileAndFitsItsP
   EXPECT_EQ(effectiveCameraUri("synthetic:", SurfaceChoice{"s.h5", ""}), expected);
 }
 
+TEST(DaemonConfig, TheShapeCorrectionIsTheSurfacesOwnModelWhenItHasOneElseTheBuiltInOne) {
+  const fs::path dir = writeTemp("x", "").parent_path() / "correction";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const SurfaceChoice surface{dir / "mine.h5", "file"};
+  pipeline::MeasurementConfig m;
+  EXPECT_EQ(shapeCorrectionBeside(surface.file), dir / "mine.shape-correction.json");
+  EXPECT_EQ(chooseShapeCorrection(m, surface).file, "");  // none beside it yet
+  expectContains(chooseShapeCorrection(m, surface).description, "built-in");
+  std::ofstream(dir / "mine.shape-correction.json") << "{}";
+  EXPECT_EQ(chooseShapeCorrection(m, surface).file, (dir / "mine.shape-correction.json").string());
+  EXPECT_EQ(chooseShapeCorrection(m, SurfaceChoice{{}, "analytic"}).file, "");
+  m.shape_correction_file = "builtin";
+  EXPECT_EQ(chooseShapeCorrection(m, surface).file, "");
+  m.shape_correction_file = "lab.json";
+  EXPECT_EQ(chooseShapeCorrection(m, surface).file, "lab.json");
+  m.shape_correction = false;
+  EXPECT_EQ(chooseShapeCorrection(m, surface).file, "");
+  expectContains(chooseShapeCorrection(m, surface).description, "off");
+  fs::remove_all(dir);
+}
+
 TEST(DaemonConfig, EveryKeyIsDocumentedWithTypeAndDefault) {
   std::set<std::string> names;
   for (const auto& k : configKeys()) {

@@ -97,7 +97,8 @@ struct Pipeline::Impl final : TrackSink {
                               : nullptr),
         primary(cfg, width, height, shared_background.get(), 0),
         aggregator(cfg.measurement, surf,
-                   shapeCorrectionFor(cfg.measurement.shape_correction, cfg.geometry.pixel_size_um, &shape_warning)),
+                   shapeCorrectionFor(cfg.measurement.shape_correction, cfg.geometry.pixel_size_um,
+                                      cfg.measurement.shape_correction_file, &shape_warning)),
         tracker(cfg.tracking, cfg.measurement, ChannelGeometry{}, cfg.segmentation.max_objects),
         work_free(static_cast<std::size_t>(kMaxHandoffs) + 2),
         work_full(static_cast<std::size_t>(kMaxHandoffs) + 2) {

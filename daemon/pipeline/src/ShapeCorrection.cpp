@@ -3,10 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 namespace parachute::pipeline {
 namespace {
@@ -156,8 +159,72 @@ ShapeCorrection ShapeCorrection::defaultForSyntheticOptics() {
   return ShapeCorrection(m);
 }
 
-ShapeCorrection shapeCorrectionFor(bool enabled, double pixel_size_um, std::string* warning) {
+ShapeCorrectionModel loadShapeCorrectionModel(const std::filesystem::path& file) {
+  std::ifstream f(file);
+  if (!f) throw std::invalid_argument("shape correction model " + file.string() + ": cannot open");
+  try {
+    const nlohmann::json j = nlohmann::json::parse(f);
+    ShapeCorrectionModel m;
+    m.ta = j.at("ta").get<decltype(m.ta)>();
+    m.radius = j.at("radius").get<decltype(m.radius)>();
+    m.ta_min = j.at("ta_min").get<double>();
+    m.ta_max = j.at("ta_max").get<double>();
+    m.radius_min_px = j.at("radius_min_px").get<double>();
+    m.radius_max_px = j.at("radius_max_px").get<double>();
+    m.ta_residual_sd = j.at("ta_residual_sd").get<double>();
+    m.eps_residual_sd = j.at("eps_residual_sd").get<double>();
+    m.residual_correlation = j.at("residual_correlation").get<double>();
+    m.pixel_size_um = j.at("pixel_size_um").get<double>();
+    m.description = j.value("description", file.string());
+    (void)ShapeCorrection(m);  // the same checks as a pipeline's
+    return m;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument("shape correction model " + file.string() + ": " + e.what());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("shape correction model " + file.string() + ": " + e.what());
+  }
+}
+
+void saveShapeCorrectionModel(const ShapeCorrectionModel& m, const std::filesystem::path& file) {
+  const nlohmann::json j = {{"ta", m.ta},
+                            {"radius", m.radius},
+                            {"ta_min", m.ta_min},
+                            {"ta_max", m.ta_max},
+                            {"radius_min_px", m.radius_min_px},
+                            {"radius_max_px", m.radius_max_px},
+                            {"ta_residual_sd", m.ta_residual_sd},
+                            {"eps_residual_sd", m.eps_residual_sd},
+                            {"residual_correlation", m.residual_correlation},
+                            {"pixel_size_um", m.pixel_size_um},
+                            {"description", m.description}};
+  const std::filesystem::path tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << j.dump(2) << "\n";
+    if (!out) throw std::runtime_error("shape correction model " + file.string() + ": cannot write " + tmp.string());
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, file, ec);
+  if (ec) throw std::runtime_error("shape correction model " + file.string() + ": " + ec.message());
+}
+
+ShapeCorrection shapeCorrectionFor(bool enabled, double pixel_size_um, const std::string& model_file,
+                                   std::string* warning) {
   if (!enabled) return ShapeCorrection();
+  if (!model_file.empty() && model_file != "builtin") {
+    ShapeCorrectionModel m;
+    try {
+      m = loadShapeCorrectionModel(model_file);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("measurement.shape_correction_file = " + model_file + ": " + e.what());
+    }
+    if (std::abs(pixel_size_um - m.pixel_size_um) > 0.01 * m.pixel_size_um) {
+      throw std::invalid_argument("measurement.shape_correction_file = " + model_file + ": fitted for " +
+                                  std::to_string(m.pixel_size_um) + " um/px, but geometry.pixel_size_um = " +
+                                  std::to_string(pixel_size_um));
+    }
+    return ShapeCorrection(m);
+  }
   ShapeCorrection c = ShapeCorrection::defaultForSyntheticOptics();
   const double model_px = c.model().pixel_size_um;
   if (std::abs(pixel_size_um - model_px) > 0.01 * model_px) {

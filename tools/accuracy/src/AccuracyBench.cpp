@@ -26,7 +26,8 @@ AccuracyReport runBenchmark(const synthetic::SceneConfig& scene_config, const pi
   const auto scene = synthetic::Scene::generate(scene_config, surface);
   const pipeline::PipelineConfig config = configForScene(pipeline, scene_config);
   if (posthoc != nullptr && posthoc->enabled() &&
-      pipeline::shapeCorrectionFor(config.measurement.shape_correction, config.geometry.pixel_size_um, nullptr)
+      pipeline::shapeCorrectionFor(config.measurement.shape_correction, config.geometry.pixel_size_um,
+                                   config.measurement.shape_correction_file, nullptr)
           .enabled()) {
     throw std::invalid_argument("a post-hoc shape correction on top of the pipeline's own (measurement.shape_correction)");
   }

@@ -50,43 +50,6 @@ synthetic::SceneConfig sceneFrom(int cells, std::uint64_t seed, const std::vecto
   return camera::sceneConfigFromUri(camera::CameraUri::parse(uri), surface);
 }
 
-nlohmann::json modelJson(const pipeline::ShapeCorrectionModel& m) {
-  return {{"ta", m.ta},
-          {"radius", m.radius},
-          {"ta_min", m.ta_min},
-          {"ta_max", m.ta_max},
-          {"radius_min_px", m.radius_min_px},
-          {"radius_max_px", m.radius_max_px},
-          {"ta_residual_sd", m.ta_residual_sd},
-          {"eps_residual_sd", m.eps_residual_sd},
-          {"residual_correlation", m.residual_correlation},
-          {"pixel_size_um", m.pixel_size_um},
-          {"description", m.description}};
-}
-
-pipeline::ShapeCorrectionModel modelFromJson(const std::string& file) {
-  std::ifstream f(file);
-  if (!f) throw std::runtime_error("--shape-correction " + file + ": cannot open");
-  try {
-    const nlohmann::json j = nlohmann::json::parse(f);
-    pipeline::ShapeCorrectionModel m;
-    m.ta = j.at("ta").get<decltype(m.ta)>();
-    m.radius = j.at("radius").get<decltype(m.radius)>();
-    m.ta_min = j.at("ta_min");
-    m.ta_max = j.at("ta_max");
-    m.radius_min_px = j.at("radius_min_px");
-    m.radius_max_px = j.at("radius_max_px");
-    m.ta_residual_sd = j.at("ta_residual_sd");
-    m.eps_residual_sd = j.at("eps_residual_sd");
-    m.residual_correlation = j.at("residual_correlation");
-    m.pixel_size_um = j.at("pixel_size_um");
-    m.description = j.value("description", file);
-    return m;
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error("--shape-correction " + file + ": " + e.what());
-  }
-}
-
 // True when `c` was fitted for the scene's pixel size.
 bool fits(const pipeline::ShapeCorrection& c, const synthetic::SceneConfig& s) {
   return c.enabled() && std::abs(c.model().pixel_size_um - s.pixel_size_um) <= 0.01 * s.pixel_size_um;
@@ -146,7 +109,7 @@ int main(int argc, char** argv) {
       correction = pipeline::ShapeCorrection::defaultForSyntheticOptics();
     } else {
       cfg.pipeline.measurement.shape_correction = false;
-      if (correction_mode != "off") correction = pipeline::ShapeCorrection(modelFromJson(correction_mode));
+      if (correction_mode != "off") correction = pipeline::ShapeCorrection(pipeline::loadShapeCorrectionModel(correction_mode));
     }
     const bool builtin = correction_mode == "on";
     nlohmann::json out;
@@ -170,10 +133,10 @@ int main(int argc, char** argv) {
       const auto model = pipeline::ShapeCorrection::fit(
           samples, scene.pixel_size_um,
           "fitted by parachute-bench-accuracy --fit-correction on " + std::to_string(samples.size()) +
-              " synthetic cells (seed " + std::to_string(scene.seed) + ")");
-      const nlohmann::json mj = modelJson(model);
-      std::ofstream(fit_file) << mj.dump(2) << "\n";
-      std::printf("%s\n", mj.dump(2).c_str());
+              " synthetic cells of surface '" + surf.provenance().name + "' (" + surf.checksum() + ", seed " +
+              std::to_string(scene.seed) + ")");
+      pipeline::saveShapeCorrectionModel(model, fit_file);
+      std::printf("%s", std::string(std::istreambuf_iterator<char>(std::ifstream(fit_file).rdbuf()), {}).c_str());
       return 0;
     }
 

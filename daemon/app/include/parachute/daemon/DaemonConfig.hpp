@@ -160,6 +160,22 @@ SurfaceChoice chooseSurface(const SurfaceConfig& config, const std::vector<std::
 /// Throws CameraError on a malformed URI.
 std::string effectiveCameraUri(const std::string& uri, const SurfaceChoice& surface);
 
+/// The shape correction model that belongs to a surface file: SURFACE.shape-correction.json
+/// (the file's extension replaced).
+std::filesystem::path shapeCorrectionBeside(const std::filesystem::path& surface_file);
+
+/// Which shape correction measurement.shape_correction(_file) selects. `file` empty = the
+/// built-in model (or none, when shape_correction is off): the value for the pipeline's
+/// measurement.shape_correction_file.
+struct ShapeCorrectionChoice {
+  std::string file;
+  std::string description;  ///< for the start-up line
+};
+/// "" (default): the surface file's own model (shapeCorrectionBeside) when it exists, else the
+/// built-in one; "builtin": the built-in one; else that file (not read here; the pipeline
+/// reports a bad one).
+ShapeCorrectionChoice chooseShapeCorrection(const pipeline::MeasurementConfig& measurement, const SurfaceChoice& surface);
+
 /// Turns a pipeline std::invalid_argument ("<table>.<key> = <value>: ...") into a ConfigError
 /// that also names where the key was set.
 ConfigError explainInvalid(const DaemonConfig& config, const std::string& pipeline_message);

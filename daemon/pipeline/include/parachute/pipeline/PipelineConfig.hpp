@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
 
 namespace parachute::pipeline {
 
@@ -112,6 +113,11 @@ struct MeasurementConfig {
   /// built-in model for the synthetic camera's optics, used only at the pixel size it was fitted
   /// for (otherwise off, with a set-up warning).
   bool shape_correction = true;
+  /// With shape_correction: a model fitted for this set-up (`parachute-bench-accuracy
+  /// --fit-correction`, loadShapeCorrectionModel) instead of the built-in one; "" or "builtin":
+  /// the built-in one.
+  /// Its pixel size must be geometry.pixel_size_um.
+  std::string shape_correction_file;
   /// Publish every kept trajectory point of a measured cell after its CellResult.
   bool publish_trajectory = true;
 };

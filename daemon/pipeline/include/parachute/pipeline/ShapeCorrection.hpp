@@ -28,6 +28,7 @@
 // construction; apply() is thread-safe, never allocates, never throws.
 
 #include <array>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -95,9 +96,19 @@ class ShapeCorrection {
   bool enabled_ = false;
 };
 
-/// The correction a pipeline asks for: the default model (defaultForSyntheticOptics()) when
-/// `enabled` and `pixel_size_um` is the model's (within 1 %), else the identity. When it was
-/// asked for but cannot be used, `warning` (if not null) says why. Set-up only; allocates.
-ShapeCorrection shapeCorrectionFor(bool enabled, double pixel_size_um, std::string* warning);
+/// Reads a model written by saveShapeCorrectionModel (JSON: ta, radius, ta_min, ta_max,
+/// radius_min_px, radius_max_px, ta_residual_sd, eps_residual_sd, residual_correlation,
+/// pixel_size_um, description). Throws std::invalid_argument naming the file and what is wrong.
+ShapeCorrectionModel loadShapeCorrectionModel(const std::filesystem::path& file);
+/// Writes `model` as JSON (atomically: a temporary file renamed). Throws std::runtime_error.
+void saveShapeCorrectionModel(const ShapeCorrectionModel& model, const std::filesystem::path& file);
+
+/// The correction a pipeline asks for: with `enabled`, the model in `model_file` when one is
+/// named ("" and "builtin" name none), else the built-in one (defaultForSyntheticOptics()); the identity when not enabled.
+/// The model must be for `pixel_size_um` (within 1 %): a named file for another pixel size
+/// throws std::invalid_argument ("measurement.shape_correction_file = ..."), the built-in model
+/// is dropped with `warning` (if not null) saying why. Set-up only; allocates.
+ShapeCorrection shapeCorrectionFor(bool enabled, double pixel_size_um, const std::string& model_file,
+                                   std::string* warning);
 
 }  // namespace parachute::pipeline
