@@ -142,10 +142,16 @@ struct TinySweep {
   int first_ran = 0;
 };
 
-TinySweep tinySweepAfterFirstPieces(const std::string& name) {
+// The tiny sweep, nothing run yet, into a fresh folder.
+TinySweep tinySweep(const std::string& name) {
   TinySweep t{freshDir(name), loadSweep(kData / "tiny_sweep.toml"), SweepOptions{}, 0};
   t.options.snapshots = false;
   t.options.max_pieces = 2;  // with extend_unsteady: one extension, the second piece
+  return t;
+}
+
+TinySweep tinySweepAfterFirstPieces(const std::string& name) {
+  TinySweep t = tinySweep(name);
   t.first_ran = runSweep(t.plan, t.dir, t.options).ran;
   return t;
 }
@@ -450,10 +456,10 @@ void claimAsAnotherRank(const fs::path& dir, const std::string& token, const std
 }
 
 TEST(Sweep, ARankLeavesAColumnThatAnotherRankOfTheRunClaimedAndTakesTheNext) {
-  const fs::path d = freshDir("ranks");
-  const SweepPlan p = loadSweep(kData / "tiny_sweep.toml");
-  SweepOptions o;
-  o.snapshots = false;
+  TinySweep t = tinySweep("ranks");
+  const fs::path& d = t.dir;
+  const SweepPlan& p = t.plan;
+  SweepOptions& o = t.options;
   o.ranks = 2;
   o.rank = 1;
   o.run_token = "run-a";
@@ -475,10 +481,10 @@ TEST(Sweep, ARankLeavesAColumnThatAnotherRankOfTheRunClaimedAndTakesTheNext) {
 }
 
 TEST(Sweep, ASecondRunIntoAFolderInUseStopsNamingTheFolderAndTheHolder) {
-  const fs::path d = freshDir("in_use");
-  const SweepPlan p = loadSweep(kData / "tiny_sweep.toml");
-  SweepOptions o;
-  o.snapshots = false;
+  TinySweep t = tinySweep("in_use");
+  const fs::path& d = t.dir;
+  const SweepPlan& p = t.plan;
+  SweepOptions& o = t.options;
   {
     const SweepFolderLock running(d);  // another run, in this process for the test
     try {
