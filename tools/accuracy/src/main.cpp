@@ -42,12 +42,20 @@ std::vector<fs::path> dataDirs() {
 }
 
 // Scene from the defaults plus "key=value" pairs in the synthetic camera's URI vocabulary.
-// With --scene population=fit, moved inside what `surface` covers.
-synthetic::SceneConfig sceneFrom(int cells, std::uint64_t seed, const std::vector<std::string>& keys,
-                                 const surface::CalibrationSurface& surface) {
+// The scene's URI as the daemon would open it with this surface: a surface file's cells get
+// population=fit unless --scene sets a population key (daemon::effectiveCameraUri).
+std::string sceneUri(int cells, std::uint64_t seed, const std::vector<std::string>& keys,
+                     const daemon::SurfaceChoice& choice) {
   std::string uri = "synthetic:?cells=" + std::to_string(cells) + "&seed=" + std::to_string(seed);
   for (const std::string& k : keys) uri += "&" + k;
-  return camera::sceneConfigFromUri(camera::CameraUri::parse(uri), surface);
+  return daemon::effectiveCameraUri(uri, choice);
+}
+
+bool fitsPopulation(const std::string& uri) { return camera::CameraUri::parse(uri).get("population") == "fit"; }
+
+synthetic::SceneConfig sceneFrom(int cells, std::uint64_t seed, const std::vector<std::string>& keys,
+                                 const surface::CalibrationSurface& surface, const daemon::SurfaceChoice& choice) {
+  return camera::sceneConfigFromUri(camera::CameraUri::parse(sceneUri(cells, seed, keys, choice)), surface);
 }
 
 // True when `c` was fitted for the scene's pixel size.
@@ -83,7 +91,7 @@ int main(int argc, char** argv) {
   app.add_flag("--with-cells", with_cells, "include every recalled cell in the JSON");
   app.add_option("--sweep", sweep, "noise | pixel | crowding: one run per point, a table of how the errors grow");
   app.add_option("--shape-correction", correction_mode,
-                 "on (default): the pixelation/blur correction for the default optics; off; or a model JSON file")
+                 "on (default): the pixelation/blur correction the daemon would use (the model beside the surface file, else the built-in one for the default optics); off; or a model JSON file")
       ->check(CLI::IsMember({"on", "off"}) | CLI::ExistingFile);
   app.add_option("--fit-correction", fit_file,
                  "fit the pixelation/blur correction on a calibration population and write it as JSON");
@@ -101,12 +109,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "parachute-bench-accuracy: surface: %s, checksum %s\n", choice.description.c_str(),
                  surf.checksum().c_str());
     const bool cells_given = app.count("--cells") > 0;
-    // "on": the pipeline's built-in correction (measurement.shape_correction); a file: that model
-    // instead, applied to the pipeline's uncorrected results (remeasure()).
+    // "on": the pipeline's own correction, chosen as the daemon chooses it (the model beside the
+    // surface file, else the built-in one); a file: that model instead, applied to the pipeline's
+    // uncorrected results (remeasure()).
     pipeline::ShapeCorrection correction;
     if (correction_mode == "on") {
       cfg.pipeline.measurement.shape_correction = true;
-      correction = pipeline::ShapeCorrection::defaultForSyntheticOptics();
+      const daemon::ShapeCorrectionChoice chosen = daemon::chooseShapeCorrection(cfg.pipeline.measurement, choice);
+      cfg.pipeline.measurement.shape_correction_file = chosen.file;
+      correction = chosen.file.empty() ? pipeline::ShapeCorrection::defaultForSyntheticOptics()
+                                       : pipeline::ShapeCorrection(pipeline::loadShapeCorrectionModel(chosen.file));
+      std::fprintf(stderr, "parachute-bench-accuracy: shape correction: %s\n", chosen.description.c_str());
     } else {
       cfg.pipeline.measurement.shape_correction = false;
       if (correction_mode != "off") correction = pipeline::ShapeCorrection(pipeline::loadShapeCorrectionModel(correction_mode));
@@ -119,11 +132,11 @@ int main(int argc, char** argv) {
 
     if (!fit_file.empty()) {
       const int n = cells_given ? cells : 3000;
-      const synthetic::SceneConfig base = sceneFrom(n, seed, scene_keys, surf);
+      const synthetic::SceneConfig base = sceneFrom(n, seed, scene_keys, surf, choice);
       synthetic::SceneConfig scene = accuracy::calibrationScene(n, seed + 1000, base);
       // The calibration population is a little wider than the scene's; fitted again, it stays
       // inside a surface that the scene's population had to be fitted to.
-      if (std::find(scene_keys.begin(), scene_keys.end(), "population=fit") != scene_keys.end()) {
+      if (fitsPopulation(sceneUri(n, seed, scene_keys, choice))) {
         scene = synthetic::fitPopulationToSurface(scene, surf);
       }
       pipeline::PipelineConfig p = cfg.pipeline;
@@ -142,7 +155,7 @@ int main(int argc, char** argv) {
 
     if (!sweep.empty()) {
       const int n = cells_given ? cells : 400;
-      const synthetic::SceneConfig base = sceneFrom(n, seed, scene_keys, surf);
+      const synthetic::SceneConfig base = sceneFrom(n, seed, scene_keys, surf, choice);
       auto points = accuracy::sweepPoints(sweep, base);
       std::printf("sweep %s, %d cells per point\n", sweep.c_str(), n);
       std::printf("%-16s %8s %8s %8s %8s %9s %9s %9s %9s %9s %9s %8s\n", "point", "in_view", "recall", "false",
@@ -176,7 +189,7 @@ int main(int argc, char** argv) {
       out["sweep"] = sweep;
       out["points"] = std::move(rows);
     } else {
-      const synthetic::SceneConfig scene = sceneFrom(cells, seed, scene_keys, surf);
+      const synthetic::SceneConfig scene = sceneFrom(cells, seed, scene_keys, surf, choice);
       accuracy::RunOutput raw;
       pipeline::ShapeCorrection posthoc;
       if (!builtin && fits(correction, scene)) posthoc = correction;
