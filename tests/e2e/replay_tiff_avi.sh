@@ -11,6 +11,8 @@ fps=1000
   --width 1536 --height 48 --u-min 4 --u-max 7
 for kind in tiff avi; do
   if [ $kind = tiff ]; then uri="tiff:$work/scene.tif"; else uri="avi:$work/scene.avi?rate_hz=$fps"; fi
-  "$daemon" --camera "$uri" --output "$work/$kind.h5" --lcm-url memq:// --set console.progress=false
+  # The scene's own surface (parachute-synth's default): the cells must be measured with the
+  # calibration that shaped them, whatever surface ships as the daemon's default.
+  "$daemon" --camera "$uri" --surface analytic: --output "$work/$kind.h5" --lcm-url memq:// --set console.progress=false
 done
 "$check" --truth "$work/truth.json" --results "$work/tiff.h5" --results "$work/avi.h5"

@@ -213,7 +213,9 @@ TEST(Parachuted, SigintStopsCleanlyAndEveryMeasuredCellIsWritten) {
   EXPECT_EQ(std::stoull(m[1]), cells.size());
   // The run was interrupted well before the camera's 30 s end of stream.
   EXPECT_LT(rf.summaries().back().elapsed_s, 25.0);
-  EXPECT_EQ(rf.metadata().camera_uri, "synthetic:?duration_s=30");
+  // The URI the daemon opened: the configured one, plus the shipped surface for the synthetic
+  // camera when one ships (effectiveCameraUri).
+  EXPECT_EQ(rf.metadata().camera_uri.rfind("synthetic:?duration_s=30", 0), 0u) << rf.metadata().camera_uri;
   EXPECT_FALSE(rf.configToml().empty());
 }
 
