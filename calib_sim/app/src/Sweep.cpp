@@ -114,6 +114,13 @@ std::string duration(double s) {
   return buf;
 }
 
+// "pid N on HOST": who holds a claim or the folder lock, for a person reading the file.
+std::string thisProcess() {
+  char host[256] = "?";
+  ::gethostname(host, sizeof host - 1);
+  return "pid " + std::to_string(::getpid()) + " on " + host;
+}
+
 // The units of work this run's ranks have claimed: DIR/.claims/<token>/<unit>, each created
 // with O_EXCL, so exactly one rank gets it (Sweep.hpp).
 class WorkClaims {
@@ -131,9 +138,7 @@ class WorkClaims {
       if (errno == EEXIST) return false;
       throw CaseError("cannot create the sweep claim " + file.string() + ": " + std::strerror(errno));
     }
-    char host[256] = "?";
-    ::gethostname(host, sizeof host - 1);
-    const std::string who = "rank " + std::to_string(rank_) + " pid " + std::to_string(::getpid()) + " host " + host + "\n";
+    const std::string who = "rank " + std::to_string(rank_) + " " + thisProcess() + "\n";
     const ssize_t written = ::write(fd, who.data(), who.size());
     ::close(fd);
     (void)written;  // the file's existence is the claim; its text is for a person looking
@@ -291,9 +296,7 @@ SweepFolderLock::SweepFolderLock(const fs::path& sweep_dir) {
                                         : std::string(std::strerror(why))) +
                     "); one sweep at a time may run into a folder");
   }
-  char host[256] = "?";
-  ::gethostname(host, sizeof host - 1);
-  const std::string who = "pid " + std::to_string(::getpid()) + " on " + host + "\n";
+  const std::string who = thisProcess() + "\n";
   if (::ftruncate(fd_, 0) == 0) {
     const ssize_t written = ::pwrite(fd_, who.data(), who.size(), 0);
     (void)written;  // the lock is the flock; the text is for the message above
