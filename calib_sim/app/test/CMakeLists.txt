@@ -44,6 +44,15 @@ endif()
 add_test(NAME parachute_sim.ShipSurfaceRefusesAnUnfinishedSweep
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ship_surface_test.sh ${CMAKE_CURRENT_SOURCE_DIR}/../scripts/ship_surface.sh
                  ${CMAKE_CURRENT_SOURCE_DIR}/../../sweeps/default ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/ship_surface)
+# ... and ships a finished one: a 4 x 2 block of the committed sweep's steady cases, shipped with
+# its shape correction (and figures, with matplotlib) into the build folder. Skipped (77) in a
+# build without the tools (the last argument says whether they are built).
+add_test(NAME parachute_sim.ShipSurfaceShipsAFinishedSweepWithItsShapeCorrection
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ship_surface_success_test.sh ${CMAKE_CURRENT_SOURCE_DIR}/../scripts/ship_surface.sh
+                 ${CMAKE_CURRENT_SOURCE_DIR}/../../sweeps/default ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/ship_surface_ok
+                 $<AND:$<TARGET_EXISTS:parachute-surface>,$<TARGET_EXISTS:parachute-bench-accuracy>>)
+set_tests_properties(parachute_sim.ShipSurfaceShipsAFinishedSweepWithItsShapeCorrection PROPERTIES
+                     SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # Validation (label validation): re-simulation of two shipped surface nodes (minutes) and the
 # rbc_duct resolution/mesh convergence (hours).
