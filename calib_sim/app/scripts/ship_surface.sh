@@ -11,11 +11,14 @@
 #   3. parachute-surface info on it;
 #   4. the sweep's figures (prefix "sweep") into docs/images (--figures-dir), from the surface's
 #      own grid.
+#   --exclude-unsteady-after N is passed to step 1: cases still unsteady after N pieces (the
+#   sweep's --max-pieces) are left out of the table and named in the surface.
 # Then run the re-simulation test against it:  ctest --preset validation -R Resimulation
-# Usage: calib_sim/app/scripts/ship_surface.sh SWEEP_DIR [--out FILE] [--build DIR] [--figures-dir DIR | --no-figures] [--no-correction]
+# Usage: calib_sim/app/scripts/ship_surface.sh SWEEP_DIR [--out FILE] [--build DIR] [--figures-dir DIR | --no-figures] [--no-correction] [--exclude-unsteady-after N]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
 sweep="" out="$root/data/surfaces/default.h5" build="$root/build/release" figures=1 figures_dir="$root/docs/images" correction=1
+surface_options=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --out) out="$2"; shift 2 ;;
@@ -23,11 +26,12 @@ while [[ $# -gt 0 ]]; do
     --no-figures) figures=0; shift ;;
     --no-correction) correction=0; shift ;;
     --figures-dir) figures_dir="$2"; shift 2 ;;
+    --exclude-unsteady-after) surface_options+=(--exclude-unsteady-after "$2"); shift 2 ;;
     -*) echo "ship_surface.sh: unknown option '$1'" >&2; exit 2 ;;
     *) sweep="$1"; shift ;;
   esac
 done
-[[ -n "$sweep" ]] || { echo "usage: ship_surface.sh SWEEP_DIR [--out FILE] [--build DIR] [--figures-dir DIR | --no-figures] [--no-correction]" >&2; exit 2; }
+[[ -n "$sweep" ]] || { echo "usage: ship_surface.sh SWEEP_DIR [--out FILE] [--build DIR] [--figures-dir DIR | --no-figures] [--no-correction] [--exclude-unsteady-after N]" >&2; exit 2; }
 sim="$build/calib_sim/app/parachute-sim" tool="$build/tools/surface/parachute-surface"
 bench="$build/tools/accuracy/parachute-bench-accuracy"
 needed=("$sim" "$tool")
@@ -36,7 +40,7 @@ for b in "${needed[@]}"; do [[ -x "$b" ]] || { echo "ship_surface.sh: no $b (bui
 mkdir -p "$(dirname "$out")"
 tmp="$out.new.$$" corr="${out%.h5}.shape-correction.json"
 trap 'rm -f "$tmp" "$tmp.grid.csv" "$tmp.correction.json"' EXIT
-"$sim" surface "$sweep" --out "$tmp" || { echo "ship_surface.sh: '$sweep' gave no surface; '$out' unchanged" >&2; exit 1; }
+"$sim" surface "$sweep" --out "$tmp" "${surface_options[@]}" || { echo "ship_surface.sh: '$sweep' gave no surface; '$out' unchanged" >&2; exit 1; }
 if [[ $correction == 1 ]]; then
   "$bench" --surface "$tmp" --scene population=fit --seed 7 --fit-correction "$tmp.correction.json" > /dev/null ||
     { echo "ship_surface.sh: no shape correction could be fitted for the new surface; '$out' unchanged (--no-correction ships it without)" >&2; exit 1; }

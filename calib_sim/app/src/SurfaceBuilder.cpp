@@ -7,6 +7,7 @@
 #include <parachute/simapp/RunOutput.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <limits>
 
@@ -46,7 +47,12 @@ NodeShape nodeShapeOf(const nlohmann::json& r) {
   return out;
 }
 
-surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incomplete, SurfaceBuildReport* report) {
+surface::CalibrationSurface buildSurface(const fs::path& dir, const SurfaceBuildOptions& options,
+                                         SurfaceBuildReport* report) {
+  if (options.exclude_unsteady_after_pieces < 0) {
+    throw SurfaceBuildError("exclude_unsteady_after_pieces " + std::to_string(options.exclude_unsteady_after_pieces) +
+                            ": must be 0 (off) or a number of pieces");
+  }
   const fs::path sweep_file = dir / "sweep.json";
   if (!fs::exists(sweep_file)) {
     throw SurfaceBuildError("'" + dir.string() + "' is not a sweep folder (no sweep.json)");
@@ -67,7 +73,7 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incompl
   }
   const double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<surface::SurfaceNode> nodes(cases.size());
-  std::vector<std::string> missing, unsteady;
+  std::vector<std::string> missing, unsteady, excluded;
   nlohmann::json node_records = nlohmann::json::array();
   nlohmann::json case_parameters;
   for (const auto& c : cases) {
@@ -131,9 +137,21 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incompl
     if (s.contains("silhouette_xy_over_h")) {
       node.silhouette_xy_over_h = s["silhouette_xy_over_h"].get<std::vector<double>>();
     }
+    // Pieces: the first run and each --extend-unsteady continuation; restarts: a piece killed
+    // and resumed from its progress shape (the fluid starts again from rest each time).
+    const auto pieces = static_cast<int>(s.value("earlier_runs", nlohmann::json::array()).size()) + 1;
     if (!node.steady) {
-      unsteady.push_back(folder + (s.value("steady", false) ? " (steady on x-y Ta and U_cell only, the older criterion)"
-                                                              : " (residual " + std::to_string(node.steady_residual) + ")"));
+      char residual[32];
+      std::snprintf(residual, sizeof residual, "%.1e", node.steady_residual);
+      const bool exhausted = status == "unsteady" && options.exclude_unsteady_after_pieces > 0 &&
+                             pieces >= options.exclude_unsteady_after_pieces;
+      if (exhausted) {
+        excluded.push_back(folder + " (residual " + residual + " after " + std::to_string(pieces) + " pieces)");
+        record["excluded"] = "unsteady after " + std::to_string(pieces) + " pieces";
+      } else {
+        unsteady.push_back(folder + (s.value("steady", false) ? " (steady on x-y Ta and U_cell only, the older criterion)"
+                                                                : std::string(" (residual ") + residual + ")"));
+      }
     }
     if (case_parameters.is_null()) case_parameters = s.value("parameters", nlohmann::json());
     record["steady"] = node.steady;
@@ -142,9 +160,7 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incompl
     record["wall_seconds"] = s.value("wall_seconds", 0.0);
     record["mlups"] = s.value("mlups", 0.0);
     record["git_commit"] = s.value("git_commit", std::string());
-    // Pieces: the first run and each --extend-unsteady continuation; restarts: a piece killed
-    // and resumed from its progress shape (the fluid starts again from rest each time).
-    record["pieces"] = s.value("earlier_runs", nlohmann::json::array()).size() + 1;
+    record["pieces"] = pieces;
     record["restarts"] = s.value("resumed", nlohmann::json::array()).size();
     node_records.push_back(record);
   }
@@ -152,9 +168,10 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incompl
     report->total = static_cast<int>(cases.size());
     report->missing = static_cast<int>(missing.size());
     report->unsteady = static_cast<int>(unsteady.size());
+    report->excluded = static_cast<int>(excluded.size());
   }
   const bool complete = missing.empty() && unsteady.empty();
-  if (!complete && !allow_incomplete) {
+  if (!complete && !options.allow_incomplete) {
     std::string what = "sweep '" + dir.string() + "' is incomplete: ";
     if (!missing.empty()) what += std::to_string(missing.size()) + " of " + std::to_string(cases.size()) +
                                   " cases missing (" + listOf(missing) + ")";
@@ -172,6 +189,10 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incompl
                     std::to_string(cases.size()) + " grid cases missing, " + std::to_string(unsteady.size()) +
                     " not steady. " + p.description;
   }
+  if (!excluded.empty()) {
+    p.description += " " + std::to_string(excluded.size()) + " of " + std::to_string(cases.size()) +
+                     " nodes left out, unsteady after the sweep's whole piece budget: " + listOf(excluded) + ".";
+  }
   p.generator = std::string("parachute-sim ") + kVersion;
   p.software_version = kVersion;
   p.git_commit = kGitCommit;
@@ -181,6 +202,8 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, bool allow_incompl
                            {"resolution", case_parameters.value("resolution", 0)},
                            {"mesh_nodes", case_parameters.value("mesh_nodes", 0)},
                            {"complete", complete},
+                           {"excluded_unsteady", excluded},
+                           {"exclude_unsteady_after_pieces", options.exclude_unsteady_after_pieces},
                            {"nodes", node_records}};
   p.parameters_json = params.dump();
   try {

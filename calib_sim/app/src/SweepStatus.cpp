@@ -103,7 +103,7 @@ SweepProgress readSweepProgress(const fs::path& dir) {
 
 std::vector<std::string> describeSweepProgress(const SweepProgress& s) {
   std::vector<std::string> lines;
-  char buf[256];
+  char buf[512];
   std::snprintf(buf, sizeof buf, "%-10s %8s %6s  %-12s %6s %8s %7s %7s %9s %9s  %-10s %s", "case", "Ca", "size",
                 "state", "pieces", "transits", "Ta", "eps", "U_cell/U", "residual", "stopped by", "progress written");
   lines.emplace_back(buf);
@@ -134,7 +134,8 @@ std::vector<std::string> describeSweepProgress(const SweepProgress& s) {
   const int total = static_cast<int>(s.cases.size());
   std::snprintf(buf, sizeof buf,
                 "sweep '%s': %d cases: %d steady, %d unsteady (to extend with --extend-unsteady), %d diverged, "
-                "%d in progress, %d not started; the surface needs all %d steady",
+                "%d in progress, %d not started; the surface needs all %d steady (or, with surface "
+                "--exclude-unsteady-after N, the unsteady ones after N pieces)",
                 s.name.c_str(), total, s.count(CaseState::steady), s.count(CaseState::unsteady),
                 s.count(CaseState::diverged), s.count(CaseState::in_progress), s.count(CaseState::not_started), total);
   lines.emplace_back(buf);

@@ -142,6 +142,11 @@ int main(int argc, char** argv) {
   surf->add_option("--out", surface_out, "surface file (HDF5)")->required();
   surf->add_flag("--allow-incomplete", allow_incomplete,
                  "build a preview from an incomplete sweep (named and described as incomplete)");
+  int exclude_unsteady_after = 0;
+  surf->add_option("--exclude-unsteady-after", exclude_unsteady_after,
+                   "leave out, and name in the surface, cases still unsteady after this many pieces (the "
+                   "sweep's --max-pieces); other unsteady cases still refuse")
+      ->check(CLI::PositiveNumber);
 
   std::string status_dir;
   CLI::App* status = app.add_subcommand("status", "where a sweep folder stands, case by case (read from its files)");
@@ -209,10 +214,12 @@ int main(int argc, char** argv) {
     }
     if (*surf) {
       SurfaceBuildReport report;
-      const auto surface = buildSurface(surface_dir, allow_incomplete, &report);
+      const auto surface = buildSurface(surface_dir, SurfaceBuildOptions{allow_incomplete, exclude_unsteady_after}, &report);
       surface.save(surface_out);
-      std::printf("surface '%s' (%d of %d nodes steady%s) -> %s\n", surface.provenance().name.c_str(),
-                  report.total - report.missing - report.unsteady, report.total,
+      std::printf("surface '%s' (%d of %d nodes steady%s%s) -> %s\n", surface.provenance().name.c_str(),
+                  report.steady(), report.total,
+                  report.excluded > 0 ? ("; " + std::to_string(report.excluded) + " left out, unsteady after " +
+                                         std::to_string(exclude_unsteady_after) + " pieces").c_str() : "",
                   report.complete() ? "" : "; INCOMPLETE PREVIEW", surface_out.c_str());
       for (const auto& w : surface.warnings()) std::printf("  warning: %s\n", w.c_str());
       return 0;

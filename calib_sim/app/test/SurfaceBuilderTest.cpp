@@ -204,6 +204,69 @@ TEST(SurfaceBuilder, IncompletePreviewIsLabelledAsSuch) {
   EXPECT_FALSE(nlohmann::json::parse(s.provenance().parameters_json)["complete"].get<bool>());
 }
 
+// A case still unsteady after `pieces` pieces (earlier_runs holds the pieces before the last).
+void makeUnsteadyAfterPieces(const fs::path& summary_file, int pieces, double residual) {
+  auto s = readJson(summary_file);
+  s["steady"] = false;
+  s["status"] = "unsteady";
+  s["residual"] = residual;
+  s["earlier_runs"] = nlohmann::json::array();
+  for (int k = 1; k < pieces; ++k) s["earlier_runs"].push_back({{"piece", k}, {"status", "unsteady"}});
+  writeJsonAtomically(summary_file, s);
+}
+
+TEST(SurfaceBuilder, LeavesOutACaseUnsteadyAfterItsWholePieceBudgetAndSaysSo) {
+  FakeSweep f("surface_exhausted");
+  makeUnsteadyAfterPieces(f.dir / "case-0006" / "summary.json", 4, 2.1e-3);  // size 1, Ca 1
+  EXPECT_THROW(buildSurface(f.dir, false), SurfaceBuildError);                // off by default
+  SurfaceBuildReport r;
+  const auto s = buildSurface(f.dir, SurfaceBuildOptions{false, 4}, &r);
+  EXPECT_TRUE(r.complete());
+  EXPECT_EQ(r.excluded, 1);
+  EXPECT_EQ(r.steady(), 14);
+  EXPECT_FALSE(s.node(1, 1).steady);
+  EXPECT_TRUE(s.node(1, 2).steady);
+  EXPECT_EQ(s.provenance().name, "fake");  // not a preview
+  EXPECT_NE(s.provenance().description.find("1 of 15 nodes left out"), std::string::npos) << s.provenance().description;
+  EXPECT_NE(s.provenance().description.find("case-0006 (residual 2.1e-03 after 4 pieces)"), std::string::npos)
+      << s.provenance().description;
+  const auto params = nlohmann::json::parse(s.provenance().parameters_json);
+  EXPECT_TRUE(params["complete"].get<bool>());
+  ASSERT_EQ(params["excluded_unsteady"].size(), 1u);
+  EXPECT_EQ(params["exclude_unsteady_after_pieces"].get<int>(), 4);
+  EXPECT_EQ(params["nodes"][6]["excluded"].get<std::string>(), "unsteady after 4 pieces");
+  EXPECT_EQ(params["nodes"][6]["pieces"].get<int>(), 4);
+  // The table is built from the other nodes: a steady node of the excluded one's column looks up.
+  const auto at = s.cellCapillaryNumber(f.ta(0.6, 1.05), 1.05 * 0.95);
+  ASSERT_EQ(at.status, surface::LookupStatus::ok);
+  EXPECT_NEAR(at.cell_capillary_number, 0.6 * f.ratio(1.05), 0.02 * 0.6 * f.ratio(1.05));
+}
+
+TEST(SurfaceBuilder, AnUnsteadyCaseWithPiecesLeftOrADivergedOneStillRefuses) {
+  FakeSweep f("surface_not_exhausted");
+  makeUnsteadyAfterPieces(f.dir / "case-0006" / "summary.json", 2, 2.1e-3);
+  try {
+    buildSurface(f.dir, SurfaceBuildOptions{false, 4});
+    FAIL() << "a case with two pieces left was left out";
+  } catch (const SurfaceBuildError& e) {
+    EXPECT_NE(std::string(e.what()).find("case-0006 (residual 2.1e-03)"), std::string::npos) << e.what();
+  }
+  makeUnsteadyAfterPieces(f.dir / "case-0006" / "summary.json", 4, 2.1e-3);
+  auto d = readJson(f.dir / "case-0009" / "summary.json");
+  d["steady"] = false;
+  d["status"] = "diverged";
+  d["earlier_runs"] = nlohmann::json::array({{{"piece", 1}}, {{"piece", 2}}, {{"piece", 3}}});
+  writeJsonAtomically(f.dir / "case-0009" / "summary.json", d);
+  try {
+    buildSurface(f.dir, SurfaceBuildOptions{false, 4});
+    FAIL() << "a diverged case was left out";
+  } catch (const SurfaceBuildError& e) {
+    EXPECT_NE(std::string(e.what()).find("case-0009 (diverged)"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("case-0006"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(buildSurface(f.dir, SurfaceBuildOptions{false, -1}), SurfaceBuildError);
+}
+
 TEST(SurfaceBuilder, FolderWithoutSweepJsonIsAnError) {
   const fs::path d = fs::temp_directory_path() / ("parachute_simapp_nosweep_" + std::to_string(::getpid()));
   fs::create_directories(d);

@@ -3,8 +3,9 @@
 # ship_surface.sh on a finished sweep: a 4 Ca x 2 size block of the committed sweep's steady
 # cases (their summary.json files, under a sweep.json cut to that block) is shipped into OUT_DIR.
 # The surface and its shape correction replace the old pair together, the surface is complete
-# and carries the sweep's name, no temporary file is left, and --no-correction removes the old
-# correction. Figures are drawn when matplotlib is there (scripts/install-deps.sh --plots).
+# and carries the sweep's name, no temporary file is left; a case unsteady after four pieces is
+# refused, then left out and named with --exclude-unsteady-after 4; --no-correction removes the
+# old correction. Figures are drawn when matplotlib is there (scripts/install-deps.sh --plots).
 # Usage: ship_surface_success_test.sh SHIP_SURFACE_SH SWEEP_DIR BUILD_DIR OUT_DIR TOOLS_BUILT(0|1)
 set -eu
 script=$1 sweep=$2 build=$3 out=$4 tools_built=$5
@@ -52,7 +53,21 @@ if [ "$figures" != "--no-figures" ]; then
     test -s "$out/figures/sweep-$f.png" || fail "no $out/figures/sweep-$f.png"
   done
 fi
-bash "$script" "$out/sweep" --out "$out/default.h5" --build "$build" --no-figures --no-correction > "$out/log2" 2>&1 ||
-  fail "--no-correction exited $?: $(tail -5 "$out/log2")"
+# Again, with one case turned unsteady after four pieces: refused as it stands, shipped with it
+# left out under --exclude-unsteady-after 4, and --no-correction removes the old correction.
+/usr/bin/python3 - "$out/sweep/case-0004/summary.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s.update(steady=False, status="unsteady", residual=2.1e-3, earlier_runs=[{"piece": k} for k in (1, 2, 3)])
+json.dump(s, open(sys.argv[1], "w"))
+PY
+if bash "$script" "$out/sweep" --out "$out/default.h5" --build "$build" --no-figures --no-correction > "$out/log2" 2>&1; then
+  fail "shipped a sweep with an unsteady case"
+fi
+bash "$script" "$out/sweep" --out "$out/default.h5" --build "$build" --no-figures --no-correction \
+  --exclude-unsteady-after 4 > "$out/log3" 2>&1 || fail "--exclude-unsteady-after 4 exited $?: $(tail -5 "$out/log3")"
+info=$("$build/tools/surface/parachute-surface" info "$out/default.h5")
+echo "$info" | grep -q "steady nodes *7 of 8" || fail "not 7 of 8 steady nodes: $info"
+echo "$info" | grep -q "left out, unsteady after the sweep's whole piece budget: case-0004" || fail "case-0004 not named: $info"
 test ! -e "$out/default.shape-correction.json" || fail "--no-correction left the old correction beside the new surface"
 echo "ship_surface success path ok ($figures)"

@@ -6,6 +6,11 @@
 // Refuses (SurfaceBuildError listing the cases) when a grid case is missing, unsteady or
 // diverged, unless `allow_incomplete`; then missing nodes are marked unsteady and the surface is
 // named and described as an incomplete preview, never as a complete surface.
+// With `exclude_unsteady_after_pieces` N > 0, a case that is still unsteady after N pieces (the
+// sweep's --max-pieces: it has had its whole budget) no longer makes the sweep incomplete: it
+// stays out of the table, like a node off its column's rising run, and is named in the
+// description and in the provenance ("excluded_unsteady"). A missing or diverged case, or an
+// unsteady one with pieces left, still refuses.
 
 #include <parachute/surface/CalibrationSurface.hpp>
 
@@ -24,8 +29,15 @@ class SurfaceBuildError : public std::runtime_error {
 struct SurfaceBuildReport {
   int total = 0;
   int missing = 0;
-  int unsteady = 0;   ///< finished but not steady (or diverged)
+  int unsteady = 0;   ///< finished but not steady (or diverged), and not excluded
+  int excluded = 0;   ///< unsteady after the whole piece budget, left out by exclude_unsteady_after_pieces
   bool complete() const noexcept { return missing == 0 && unsteady == 0; }
+  int steady() const noexcept { return total - missing - unsteady - excluded; }
+};
+
+struct SurfaceBuildOptions {
+  bool allow_incomplete = false;
+  int exclude_unsteady_after_pieces = 0;  ///< 0: every case must be steady
 };
 
 /// A node's shape from a case's summary.json (or progress_shape.json): the x-y view's Ta and
@@ -44,7 +56,11 @@ struct NodeShape {
 };
 NodeShape nodeShapeOf(const nlohmann::json& record);
 
-surface::CalibrationSurface buildSurface(const std::filesystem::path& sweep_dir, bool allow_incomplete,
+surface::CalibrationSurface buildSurface(const std::filesystem::path& sweep_dir, const SurfaceBuildOptions& options,
                                          SurfaceBuildReport* report = nullptr);
+inline surface::CalibrationSurface buildSurface(const std::filesystem::path& sweep_dir, bool allow_incomplete,
+                                                SurfaceBuildReport* report = nullptr) {
+  return buildSurface(sweep_dir, SurfaceBuildOptions{allow_incomplete, 0}, report);
+}
 
 }  // namespace parachute::simapp
