@@ -262,9 +262,10 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
   // the fluid's restart before it may be called steady (CaseRunner.hpp, RunOptions::resume).
   const RunOptions::ResumePoint& before = o.resume;
   const double travelled = o.earlier_transits + (before.active ? before.transits : 0.0);
-  const double min_transits =
+  const double min_transits = std::max(
       travelled > 0.0 ? std::max(c.run.min_transits - travelled, std::min(c.run.min_transits, kResumeSettleTransits))
-                      : c.run.min_transits;
+                      : c.run.min_transits,
+      o.piece_min_transits - (before.active ? before.transits : 0.0));
   SteadyStateDetector detector(kDuctSteadyObservables.size(), c.run.steady_tolerance, min_transits,
                                {true, true, false, false, false});
   const auto piece = [&](double transits, std::int64_t steps, double wall_s) {

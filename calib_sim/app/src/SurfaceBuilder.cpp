@@ -161,6 +161,7 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, const SurfaceBuild
     record["mlups"] = s.value("mlups", 0.0);
     record["git_commit"] = s.value("git_commit", std::string());
     record["pieces"] = pieces;
+    if (s.contains("confirmation")) record["confirmation"] = s["confirmation"];
     record["restarts"] = s.value("resumed", nlohmann::json::array()).size();
     node_records.push_back(record);
   }

@@ -181,8 +181,12 @@ void recoverInterruptedExtension(const fs::path& case_dir) {
 // pieces before it, then a record of it.
 nlohmann::json earlierRunsThrough(const nlohmann::json& previous, std::size_t k_run) {
   nlohmann::json earlier = previous.value("earlier_runs", nlohmann::json::array());
-  earlier.push_back({{"steps", previous.value("steps", 0)}, {"transits", previous.value("transits", 0.0)},
+  earlier.push_back({{"status", previous.value("status", std::string())},
+                     {"steps", previous.value("steps", 0)}, {"transits", previous.value("transits", 0.0)},
                      {"taylor_deformation", previous.value("taylor_deformation", 0.0)},
+                     {"taylor_deformation_xz", previous.value("taylor_deformation_xz", 0.0)},
+                     {"confinement", previous.value("confinement", 0.0)},
+                     {"confinement_xz", previous.value("confinement_xz", 0.0)},
                      {"velocity_ratio", previous.value("velocity_ratio", 0.0)},
                      {"residual", previous.value("residual", 0.0)},
                      {"stop_reason", previous.value("stop_reason", std::string())},
@@ -218,6 +222,37 @@ bool extendable(const fs::path& dir, const SweepCase& c, int max_pieces) {
   const std::string status = s.value("status", std::string());
   const bool continue_it = status == "unsteady" || (status == "steady" && !steadyUnderTheDuctCriterion(s));
   return continue_it && fs::exists(dir / c.folder / "final_shape.json");
+}
+
+// A steady case named in confirm_cases whose steady piece no later piece has run on from yet
+// (no earlier piece was steady), with its final shape.
+bool confirmable(const fs::path& dir, const SweepCase& c, const SweepOptions& o) {
+  if (std::find(o.confirm_cases.begin(), o.confirm_cases.end(), c.folder) == o.confirm_cases.end()) return false;
+  const nlohmann::json s = readJson(dir / c.folder / "summary.json");
+  if (s.value("status", std::string()) != "steady" || !steadyUnderTheDuctCriterion(s)) return false;
+  for (const auto& e : s.value("earlier_runs", nlohmann::json::array())) {
+    if (e.value("status", std::string()) == "steady") return false;
+  }
+  return fs::exists(dir / c.folder / "final_shape.json");
+}
+
+// A finished case that this run goes on with: extended (unsteady) or confirmed (steady).
+bool continuable(const fs::path& dir, const SweepCase& c, const SweepOptions& o) {
+  return (o.extend_unsteady && extendable(dir, c, o.max_pieces)) || confirmable(dir, c, o);
+}
+
+// How far a confirmation piece moved the observables from the steady piece it went on from.
+nlohmann::json confirmationRecord(const nlohmann::json& steady_piece, const nlohmann::json& now, double transits) {
+  nlohmann::json out = {{"piece_min_transits", transits},
+                        {"steady_piece", steady_piece.value("summary", std::string())}};
+  for (const char* key : {"taylor_deformation", "taylor_deformation_xz", "confinement", "confinement_xz",
+                          "velocity_ratio"}) {
+    if (!steady_piece.contains(key) || !now.contains(key)) continue;
+    const double before = steady_piece.at(key).get<double>(), after = now.at(key).get<double>();
+    out[key] = {{"before", before}, {"after", after},
+                {"relative_change", before != 0.0 ? (after - before) / std::fabs(before) : 0.0}};
+  }
+  return out;
 }
 
 }  // namespace
@@ -423,6 +458,15 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
   const auto say = [&](const std::string& line) {
     if (o.log) o.log("[sweep " + std::to_string(o.rank) + "/" + std::to_string(o.ranks) + "] " + line);
   };
+  for (const std::string& name : o.confirm_cases) {
+    if (std::none_of(plan.cases.begin(), plan.cases.end(), [&](const SweepCase& c) { return c.folder == name; })) {
+      throw CaseError("sweep '" + plan.source + "': --confirm names '" + name + "', which is not a case of this sweep (" +
+                      plan.cases.front().folder + " ... " + plan.cases.back().folder + ")");
+    }
+  }
+  if (!o.confirm_cases.empty() && !(o.confirm_transits > 0.0)) {
+    throw CaseError("sweep '" + plan.source + "': --confirm-transits " + number(o.confirm_transits) + " is not positive");
+  }
   fs::create_directories(dir);
   const nlohmann::json plan_json = plan.toJson();
   const fs::path sweep_file = dir / "sweep.json";
@@ -482,7 +526,7 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     std::vector<Unit> units;
     for (const auto& c : plan.cases) {
       const bool done = finishedAndMatching(dir, plan, c);
-      const bool extension = done && o.extend_unsteady && extendable(dir, c, o.max_pieces);
+      const bool extension = done && continuable(dir, c, o);
       if (done && !extension) {
         if (finished) ++*finished;
         continue;
@@ -519,9 +563,10 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     const fs::path case_dir = dir / c.folder;
     fs::create_directories(case_dir);
     recoverInterruptedExtension(case_dir);
-    bool extending = false;
+    bool extending = false, confirming = false;
     if (finishedAndMatching(dir, plan, c)) {
-      extending = o.extend_unsteady && extendable(dir, c, o.max_pieces);
+      confirming = confirmable(dir, c, o);
+      extending = confirming || (o.extend_unsteady && extendable(dir, c, o.max_pieces));
       if (!extending) {  // an interrupted extension, put back, and this run does not extend it
         say(c.folder + ": the interrupted extension was put back to its last finished piece");
         return;
@@ -543,7 +588,7 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
       fs::rename(case_dir / "run.log", case_dir / ("run-" + std::to_string(k_run) + ".log"), ec);
       const fs::path own = case_dir / ("final_shape-" + std::to_string(k_run) + ".json");
       fs::rename(case_dir / "final_shape.json", own);
-      ++out.extended;
+      ++(confirming ? out.confirmed : out.extended);
     } else if (fs::exists(progress)) {
       // Killed part-way (a first piece, or an extension): go on from the last progress shape.
       try {
@@ -560,6 +605,9 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
         const nlohmann::json previous = readJson(case_dir / ("summary-" + std::to_string(pieces) + ".json"));
         transits_before = previous.value("transits_total", previous.value("transits", 0.0));
         earlier = earlierRunsThrough(previous, pieces);
+        // An interrupted confirmation goes on as one: the piece it continues was steady and named.
+        confirming = previous.value("status", std::string()) == "steady" &&
+                     std::find(o.confirm_cases.begin(), o.confirm_cases.end(), c.folder) != o.confirm_cases.end();
       }
       std::error_code none;
       fs::rename(case_dir / "timeseries.h5",
@@ -573,6 +621,7 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     ro.log = [&log](const std::string& line) { log << line << std::endl; };
     ro.progress_every_transits = o.progress_every_transits;
     ro.earlier_transits = transits_before;
+    if (confirming) ro.piece_min_transits = o.confirm_transits;
     if (resume.active) {
       ro.resume = resume;
       ro.initial_shape = progress;
@@ -594,7 +643,9 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     char head[160];
     std::snprintf(head, sizeof head, "%s (Ca %.4g, eps %.3g): %s", c.folder.c_str(), c.capillary_number,
                   c.confinement, resume.active ? ("resumed after " + transitsText(resume.transits) + " transits").c_str()
-                                               : extending ? "extended" : "started");
+                                               : confirming ? "confirming its steady piece"
+                                               : extending  ? "extended"
+                                                            : "started");
     say(head);
     std::string result;
     double piece_seconds = 0.0;  // the piece's wall seconds over all its parts (summary.json)
@@ -604,6 +655,7 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
       if (!earlier.empty()) {
         s["earlier_runs"] = earlier;
         s["transits_total"] = transits_before + s.value("transits", 0.0);
+        if (confirming) s["confirmation"] = confirmationRecord(earlier.back(), s, o.confirm_transits);
         writeJsonAtomically(case_dir / "summary.json", s);
       }
       char buf[256];
@@ -655,7 +707,7 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
       took = true;
       for (const SweepCase* c : u.cases) runOne(*c);
     }
-    if (!took || !o.extend_unsteady) break;
+    if (!took || (!o.extend_unsteady && o.confirm_cases.empty())) break;
     units = unitsLeft(nullptr);
   }
   refineSteadyCases(plan, dir, o, claims, say, out);

@@ -123,6 +123,15 @@ int main(int argc, char** argv) {
                     "with --extend-unsteady: extend a case while it has fewer pieces than this, also when it "
                     "ends unsteady during this run (0: no bound)")
       ->check(CLI::NonNegativeNumber);
+  std::vector<std::string> confirm_cases;
+  sweep->add_option("--confirm", confirm_cases,
+                    "run these steady cases (folders: case-0032,case-0041) on for one more piece from their own "
+                    "final shape, once, to see that they stay put")
+      ->delimiter(',');
+  double confirm_transits = SweepOptions{}.confirm_transits;
+  sweep->add_option("--confirm-transits", confirm_transits,
+                    "with --confirm: the transits the piece must travel before it may be called steady again")
+      ->check(CLI::PositiveNumber);
   double progress_every = SweepOptions{}.progress_every_transits;
   sweep->add_option("--progress-every", progress_every,
                     "write each case's progress_shape.json every this many transits, so that a killed sweep "
@@ -284,12 +293,14 @@ int main(int argc, char** argv) {
           o.continuation = !no_continuation;
           o.extend_unsteady = extend_unsteady;
           o.max_pieces = max_pieces;
+          o.confirm_cases = confirm_cases;
+          o.confirm_transits = confirm_transits;
           o.refine_resolutions = refine;
           o.progress_every_transits = progress_every;
           o.log = printLine;
           const SweepOutcome r = runSweep(plan, sweep_out, o);
           printLine("[sweep " + std::to_string(rank) + "/" + std::to_string(ranks) + "] done: ran " +
-                    std::to_string(r.ran) + " (" + std::to_string(r.diverged) + " diverged, " + std::to_string(r.extended) + " extended, " + std::to_string(r.resumed) + " resumed, " + std::to_string(r.refined) + " refinement runs), skipped " +
+                    std::to_string(r.ran) + " (" + std::to_string(r.diverged) + " diverged, " + std::to_string(r.extended) + " extended, " + std::to_string(r.confirmed) + " confirmed, " + std::to_string(r.resumed) + " resumed, " + std::to_string(r.refined) + " refinement runs), skipped " +
                     std::to_string(r.skipped) + " of " + std::to_string(r.total));
         }
       } catch (const std::exception& e) {

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -237,6 +239,77 @@ TEST(Sweep, ExtendsACaseThatTheOlderCriterionCalledSteadyAndKeepsOneThatTodaysCr
   EXPECT_TRUE(fs::exists(d / "case-0000" / "summary-1.json"));
   EXPECT_FALSE(fs::exists(d / "case-0001" / "summary-1.json"));
   fs::remove_all(d);
+}
+
+// Marks a finished tiny case steady under today's criterion (its residuals stay as they are).
+void pretendSteady(const fs::path& summary_file) {
+  auto s = readJson(summary_file);
+  s["status"] = "steady";
+  s["steady"] = true;
+  writeJsonAtomically(summary_file, s);
+  ASSERT_TRUE(steadyUnderTheDuctCriterion(s));
+}
+
+TEST(Sweep, ConfirmsANamedSteadyCaseOnceFromItsOwnShapeOverTheConfirmationsOwnTransits) {
+  TinySweep t = tinySweepAfterFirstPieces("confirm");
+  ASSERT_EQ(t.first_ran, 2);
+  const fs::path& d = t.dir;
+  SweepOptions& o = t.options;
+  pretendSteady(d / "case-0000" / "summary.json");
+  pretendSteady(d / "case-0001" / "summary.json");
+  const auto steady = readJson(d / "case-0000" / "summary.json");
+  o.confirm_cases = {"case-0000"};
+  o.confirm_transits = 7.5;
+  std::vector<std::string> lines;
+  o.log = [&](const std::string& line) { lines.push_back(line); };
+  const SweepOutcome r = runSweep(t.plan, d, o);
+  EXPECT_EQ(r.confirmed, 1);
+  EXPECT_EQ(r.extended, 0);
+  EXPECT_EQ(r.skipped, 1);  // case-0001: steady, not named
+  EXPECT_FALSE(fs::exists(d / "case-0001" / "summary-1.json"));
+  EXPECT_TRUE(std::any_of(lines.begin(), lines.end(), [](const std::string& l) {
+    return l.find("case-0000 (Ca 0.6, eps 0.6): confirming its steady piece") != std::string::npos;
+  }));
+  ASSERT_TRUE(fs::exists(d / "case-0000" / "summary-1.json"));
+  const auto now = readJson(d / "case-0000" / "summary.json");
+  ASSERT_EQ(now.at("earlier_runs").size(), 1u);
+  EXPECT_EQ(now["earlier_runs"][0].at("status"), "steady");
+  EXPECT_NE(now.at("initial_state").get<std::string>().find("own final shape"), std::string::npos);
+  // The piece's own minimum, not the minimum less the transits travelled before.
+  EXPECT_DOUBLE_EQ(now.at("min_transits_this_part").get<double>(), 7.5);
+  const auto& c = now.at("confirmation");
+  EXPECT_DOUBLE_EQ(c.at("piece_min_transits").get<double>(), 7.5);
+  EXPECT_EQ(c.at("steady_piece"), "summary-1.json");
+  const double before = steady.at("taylor_deformation").get<double>();
+  const double after = now.at("taylor_deformation").get<double>();
+  EXPECT_DOUBLE_EQ(c.at("taylor_deformation").at("before").get<double>(), before);
+  EXPECT_DOUBLE_EQ(c.at("taylor_deformation").at("after").get<double>(), after);
+  EXPECT_NEAR(c.at("taylor_deformation").at("relative_change").get<double>(), (after - before) / std::fabs(before),
+              1e-12);
+  EXPECT_TRUE(c.contains("velocity_ratio"));
+  EXPECT_TRUE(c.contains("taylor_deformation_xz"));
+  // Once only: the tiny piece ended unsteady, and without extend_unsteady nothing more runs;
+  // made steady again, it is not confirmed a second time (an earlier piece was steady).
+  EXPECT_EQ(runSweep(t.plan, d, o).ran, 0);
+  pretendSteady(d / "case-0000" / "summary.json");
+  EXPECT_EQ(runSweep(t.plan, d, o).ran, 0);
+  fs::remove_all(d);
+}
+
+TEST(Sweep, ConfirmingACaseThatIsNotInTheSweepIsAnErrorNamingIt) {
+  TinySweep t = tinySweep("confirm_unknown");
+  t.options.confirm_cases = {"case-0007"};
+  try {
+    runSweep(t.plan, t.dir, t.options);
+    FAIL() << "no error";
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("--confirm names 'case-0007', which is not a case of this sweep (case-0000 ... "
+                                         "case-0001)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(t.dir / "case-0000"));
+  fs::remove_all(t.dir);
 }
 
 TEST(Sweep, AnInterruptedExtensionIsContinuedFromTheLastFinishedPieceNotRestartedFromRest) {

@@ -56,6 +56,10 @@ struct RunOptions {
   /// again, but it still waits kResumeSettleTransits (or run.min_transits if smaller) after the
   /// fluid's restart. run.max_transits stays per piece. 0: a first piece.
   double earlier_transits = 0.0;
+  /// rbc_duct: this piece itself must travel at least this many transits (from its start, across
+  /// interruptions) before it may be called steady, whatever the case travelled before: a
+  /// confirmation piece (SweepOptions::confirm_cases). 0: no such minimum.
+  double piece_min_transits = 0.0;
   /// rbc_duct: this run continues a piece that was interrupted after `transits` transits,
   /// `steps` steps and `wall_seconds` (from its progress_shape.json, given as initial_shape): the
   /// limits run.min_transits, run.max_transits, run.max_steps and run.max_wall_seconds count

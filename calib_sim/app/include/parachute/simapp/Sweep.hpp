@@ -105,6 +105,16 @@ struct SweepOptions {
   /// so one command takes a sweep as far as the bound lets it. A case still unsteady after
   /// max_pieces pieces is left for a person to look at (`parachute-sim status`).
   int max_pieces = 4;
+  /// Confirmation: each case named here (its folder, "case-0032") that is steady, and whose
+  /// steady piece no later piece has run on from yet, runs one more piece from its own final
+  /// shape, which must travel confirm_transits transits of its own before it may be called steady
+  /// again (RunOptions::piece_min_transits): a plateau that passes the one-transit test can be a
+  /// passing state. The new summary.json says how far the observables moved ("confirmation");
+  /// the steady piece is kept as summary-<k>.json like any earlier piece. A confirmation that
+  /// ends unsteady is an unsteady case like any other (extend_unsteady goes on with it). A name
+  /// that is not a case of the sweep is a CaseError.
+  std::vector<std::string> confirm_cases;
+  double confirm_transits = 20.0;
   /// Grid sequencing for the discretisation error: after the cases, every steady case is run
   /// again (each one by the rank that claims it) at each of these resolutions (lattice nodes across H, each
   /// larger than the case's), from its own final shape, into case-XXXX/refine-<N>/ (the same
@@ -125,6 +135,7 @@ struct SweepOutcome {
   int ran = 0;         ///< run by this rank
   int diverged = 0;    ///< of those, by this rank
   int extended = 0;    ///< of those, unsteady cases run again from their own final shape
+  int confirmed = 0;   ///< of those, steady cases run on from their own final shape (confirm_cases)
   int resumed = 0;     ///< of those, interrupted cases continued from their progress_shape.json
   int refined = 0;     ///< refinement runs (refine_resolutions) made by this rank
 };
