@@ -29,6 +29,17 @@ double numberOr(const nlohmann::json& j, const char* key, double fallback) {
   return j.contains(key) && j[key].is_number() ? j[key].get<double>() : fallback;
 }
 
+// The node's Ta (mean of the views where both are there) "before" or "after" in a summary's
+// confirmation record (Sweep.cpp); NaN without one.
+double confirmedTaylor(const nlohmann::json& confirmation, const char* when) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto at = [&](const char* key) {
+    return confirmation.contains(key) ? numberOr(confirmation[key], when, nan) : nan;
+  };
+  const double xy = at("taylor_deformation"), xz = at("taylor_deformation_xz");
+  return std::isfinite(xz) ? 0.5 * (xy + xz) : xy;
+}
+
 }  // namespace
 
 const char* toString(CaseState s) noexcept {
@@ -62,13 +73,15 @@ SweepProgress readSweepProgress(const fs::path& dir) {
     p.folder = c.value("folder", std::string());
     p.capillary_number = numberOr(c, "capillary_number", nan);
     p.size_confinement = numberOr(c, "size_confinement", nan);
-    p.taylor_deformation = p.confinement = p.velocity_ratio = p.residual = nan;
+    p.taylor_deformation = p.confinement = p.velocity_ratio = p.residual = p.confirmation_ta_change = nan;
     const fs::path case_dir = dir / p.folder;
     p.pieces = earlierPieces(case_dir);
     double earlier_transits = 0.0;
+    bool after_steady_piece = false;
     if (p.pieces > 0) {
       const nlohmann::json last = readOrThrow(case_dir / ("summary-" + std::to_string(p.pieces) + ".json"));
       earlier_transits = numberOr(last, "transits_total", numberOr(last, "transits", 0.0));
+      after_steady_piece = last.value("status", std::string()) == "steady";
     }
     nlohmann::json record;
     if (fs::exists(case_dir / "summary.json")) {
@@ -80,9 +93,14 @@ SweepProgress readSweepProgress(const fs::path& dir) {
                                                       : CaseState::unsteady;
       p.transits = numberOr(record, "transits_total", earlier_transits + numberOr(record, "transits", 0.0));
       if (p.state == CaseState::unsteady) p.stop_reason = record.value("stop_reason", std::string());
+      if (record.contains("confirmation")) {
+        const double before = confirmedTaylor(record["confirmation"], "before");
+        p.confirmation_ta_change = (confirmedTaylor(record["confirmation"], "after") - before) / std::fabs(before);
+      }
     } else if (fs::exists(case_dir / kProgressShapeFile)) {
       record = readOrThrow(case_dir / kProgressShapeFile);
       p.state = CaseState::in_progress;
+      p.confirming = after_steady_piece;
       p.transits = earlier_transits + numberOr(record, "transits", 0.0);
       p.written_utc = record.value("written_utc", std::string());
     } else {
@@ -104,8 +122,9 @@ SweepProgress readSweepProgress(const fs::path& dir) {
 std::vector<std::string> describeSweepProgress(const SweepProgress& s) {
   std::vector<std::string> lines;
   char buf[512];
-  std::snprintf(buf, sizeof buf, "%-10s %8s %6s  %-12s %6s %8s %7s %7s %9s %9s  %-10s %s", "case", "Ca", "size",
-                "state", "pieces", "transits", "Ta", "eps", "U_cell/U", "residual", "stopped by", "progress written");
+  std::snprintf(buf, sizeof buf, "%-10s %8s %6s  %-12s %6s %8s %7s %7s %9s %9s  %-9s %-10s %s", "case", "Ca", "size",
+                "state", "pieces", "transits", "Ta", "eps", "U_cell/U", "residual", "confirm", "stopped by",
+                "progress written");
   lines.emplace_back(buf);
   auto num = [](double v, const char* f) {
     char b[32];
@@ -123,11 +142,16 @@ std::vector<std::string> describeSweepProgress(const SweepProgress& s) {
   };
   for (const auto& c : s.cases) {
     const bool started = c.state != CaseState::not_started;
-    std::snprintf(buf, sizeof buf, "%-10s %8.4g %6.3g  %-12s %6s %8s %7s %7s %9s %9s  %-10s %s", c.folder.c_str(),
+    // The confirmation: running, or the node's Ta change from the steady piece, in per cent.
+    const std::string confirm = c.confirming ? "running"
+                                : std::isfinite(c.confirmation_ta_change)
+                                    ? "Ta " + num(100.0 * c.confirmation_ta_change, "%+.2f") + "%"
+                                    : "";
+    std::snprintf(buf, sizeof buf, "%-10s %8.4g %6.3g  %-12s %6s %8s %7s %7s %9s %9s  %-9s %-10s %s", c.folder.c_str(),
                   c.capillary_number, c.size_confinement, toString(c.state),
                   started ? std::to_string(c.pieces).c_str() : "-", started ? num(c.transits, "%.1f").c_str() : "-",
                   num(c.taylor_deformation, "%.4f").c_str(), num(c.confinement, "%.4f").c_str(),
-                  num(c.velocity_ratio, "%.4f").c_str(), num(c.residual, "%.1e").c_str(),
+                  num(c.velocity_ratio, "%.4f").c_str(), num(c.residual, "%.1e").c_str(), confirm.c_str(),
                   stoppedBy(c.stop_reason).c_str(), c.written_utc.c_str());
     lines.emplace_back(buf);
   }

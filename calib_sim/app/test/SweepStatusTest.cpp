@@ -90,6 +90,30 @@ TEST(SweepStatus, TellsEachCasesStateFromTheFolderAlone) {
   EXPECT_EQ(lines[1].find("wall time"), std::string::npos) << lines[1];
 }
 
+TEST(SweepStatus, ShowsARunningConfirmationAndHowFarAFinishedOneMovedTheNodesTa) {
+  SweepFolder f;
+  // case-0000: confirmed, the views 0.20 / 0.24 -> 0.21 / 0.24 (node 0.22 -> 0.225, +2.27 %).
+  auto confirmed = readJson(f.dir / "case-0000" / "summary.json");
+  writeJsonAtomically(f.dir / "case-0000" / "summary-1.json", confirmed);
+  confirmed["taylor_deformation"] = 0.21;
+  confirmed["confirmation"] = {{"taylor_deformation", {{"before", 0.20}, {"after", 0.21}}},
+                               {"taylor_deformation_xz", {{"before", 0.24}, {"after", 0.24}}}};
+  writeJsonAtomically(f.dir / "case-0000" / "summary.json", confirmed);
+  // case-0005: a confirmation under way after a steady piece.
+  writeJsonAtomically(f.dir / "case-0005" / "summary-1.json", readJson(f.dir / "case-0000" / "summary-1.json"));
+  writeJsonAtomically(f.dir / "case-0005" / kProgressShapeFile, {{"transits", 4.0}, {"written_utc", "2026-12-18T21:00:00Z"}});
+  const SweepProgress p = readSweepProgress(f.dir);
+  EXPECT_NEAR(p.cases[0].confirmation_ta_change, 0.005 / 0.22, 1e-12);
+  EXPECT_FALSE(p.cases[0].confirming);
+  EXPECT_TRUE(p.cases[5].confirming);
+  EXPECT_FALSE(p.cases[4].confirming);  // an extension of an unsteady piece
+  EXPECT_TRUE(std::isnan(p.cases[1].confirmation_ta_change));
+  const auto lines = describeSweepProgress(p);
+  EXPECT_NE(lines[1].find("Ta +2.27%"), std::string::npos) << lines[1];
+  EXPECT_NE(lines[6].find("running"), std::string::npos) << lines[6];
+  EXPECT_EQ(lines[5].find("running"), std::string::npos) << lines[5];
+}
+
 TEST(SweepStatus, AFolderWithoutSweepJsonIsAnErrorNamingIt) {
   const fs::path empty = fs::temp_directory_path() / ("parachute_no_sweep_" + std::to_string(::getpid()));
   fs::create_directories(empty);

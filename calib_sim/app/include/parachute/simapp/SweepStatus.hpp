@@ -11,7 +11,8 @@
 //   in progress  no summary.json, a progress_shape.json: running now, or interrupted (a sweep
 //                run again resumes it); the files cannot tell which, the time it was written can,
 //   not started  neither.
-// Ta and eps are the surface's node values (nodeShapeOf: the mean of the two views).
+// Ta and eps are the surface's node values (nodeShapeOf: the mean of the two views). A steady
+// case that was run on by `sweep --confirm` shows how far its Ta moved ("confirm" column).
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -38,6 +39,11 @@ struct CaseProgress {
   /// Unsteady: what ended the latest piece, as summary.json's stop_reason names it
   /// ("max_transits", "max_wall_seconds", "max_steps"); empty otherwise.
   std::string stop_reason;
+  /// A confirmation piece (SweepOptions::confirm_cases): running (in progress, its earlier piece
+  /// steady), or finished, with the relative change of the node's Ta (mean of the two views)
+  /// from the steady piece to it; NaN otherwise.
+  bool confirming = false;
+  double confirmation_ta_change = 0;
 };
 
 struct SweepProgress {
