@@ -67,8 +67,11 @@ TEST(DaemonConfig, TheShippedFileHoldsEveryKeyAndEqualsTheDefaults) {
   ss << in.rdbuf();
   const std::string text = ss.str();
   for (const auto& k : configKeys()) {
-    const std::string key = k.name.substr(k.name.find('.') + 1);
-    const std::string section = "[" + k.name.substr(0, k.name.find('.')) + "]";
+    const std::size_t dot = k.name.find('.');
+    const std::string key = k.name.substr(dot + 1);
+    // Appended piece by piece: GCC 12 warns (-Wrestrict, a false positive) on "[" + substr + "]".
+    std::string section = "[";
+    section.append(k.name, 0, dot).append("]");
     expectContains(text, section);
     expectContains(text, key + " = ");
   }
