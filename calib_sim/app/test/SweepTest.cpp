@@ -445,6 +445,37 @@ TEST(Sweep, AnExtensionKilledPartWayGoesOnFromItsProgressShapeAndKeepsItsEarlier
   fs::remove_all(t.dir);
 }
 
+TEST(Sweep, AConfirmationKilledPartWayGoesOnAsAConfirmationAndOneKilledBeforeItsFirstProgressShapeStartsAgain) {
+  TinySweep t = tinySweepAfterFirstPieces("confirm_interrupted");
+  ASSERT_EQ(t.first_ran, 2);
+  const fs::path c0 = t.dir / "case-0000";
+  pretendSteady(c0 / "summary.json");
+  t.options.confirm_cases = {"case-0000"};
+  t.options.confirm_transits = 7.5;
+  ASSERT_EQ(runSweep(t.plan, t.dir, t.options).confirmed, 1);
+  const auto killed = readJson(c0 / "summary.json");
+  leaveAsInterrupted(c0, t.plan, t.plan.cases[0]);  // the confirmation (piece 2), killed part-way
+  const SweepOutcome resumed = runSweep(t.plan, t.dir, t.options);
+  EXPECT_EQ(resumed.resumed, 1);
+  EXPECT_EQ(resumed.confirmed, 0);
+  const auto now = readJson(c0 / "summary.json");
+  ASSERT_EQ(now.at("earlier_runs").size(), 1u);
+  EXPECT_EQ(now["earlier_runs"][0].at("status"), "steady");
+  ASSERT_TRUE(now.contains("confirmation"));
+  // Its own minimum still counts from the piece's start, across the interruption.
+  EXPECT_NEAR(now.at("min_transits_this_part").get<double>(), 7.5 - killed.at("transits").get<double>(), 1e-12);
+  // Killed before it wrote a progress shape: the steady piece is put back and confirmed again.
+  fs::remove(c0 / "summary.json");
+  fs::remove(c0 / "final_shape.json");
+  std::error_code none;
+  fs::remove(c0 / kProgressShapeFile, none);
+  const SweepOutcome again = runSweep(t.plan, t.dir, t.options);
+  EXPECT_EQ(again.confirmed, 1);
+  EXPECT_TRUE(readJson(c0 / "summary.json").contains("confirmation"));
+  EXPECT_FALSE(fs::exists(c0 / "summary-2.json"));
+  fs::remove_all(t.dir);
+}
+
 TEST(RunCase, StartsFromAShapeOfAnotherResolutionAtTheSamePhysicalPlace) {
   const fs::path a = freshDir("seq_coarse");
   const fs::path b = freshDir("seq_fine");
