@@ -184,14 +184,15 @@ nlohmann::json earlierRunsThrough(const nlohmann::json& previous, std::size_t k_
   earlier.push_back({{"status", previous.value("status", std::string())},
                      {"steps", previous.value("steps", 0)}, {"transits", previous.value("transits", 0.0)},
                      {"taylor_deformation", previous.value("taylor_deformation", 0.0)},
-                     {"taylor_deformation_xz", previous.value("taylor_deformation_xz", 0.0)},
-                     {"confinement", previous.value("confinement", 0.0)},
-                     {"confinement_xz", previous.value("confinement_xz", 0.0)},
                      {"velocity_ratio", previous.value("velocity_ratio", 0.0)},
                      {"residual", previous.value("residual", 0.0)},
                      {"stop_reason", previous.value("stop_reason", std::string())},
                      {"git_commit", previous.value("git_commit", std::string())},
                      {"summary", "summary-" + std::to_string(k_run) + ".json"}});
+  // The views a confirmation compares (confirmationRecord), where the piece recorded them.
+  for (const char* key : {"taylor_deformation_xz", "confinement", "confinement_xz"}) {
+    if (previous.contains(key)) earlier.back()[key] = previous[key];
+  }
   return earlier;
 }
 
