@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Validation (label `validation`, many hours on two cores): rbc_duct at one (Ca, eps) in the
-// middle of the surface's range (Ca 0.656, resting size 1.0: the point of simulator.md, "Mesh
+// middle of the surface's range (Ca 0.656, resting size 1.0: the point of simulator-log.md, "Mesh
 // and lattice at Ca 0.656"). The surface node's Ta -- the mean of the two views, as the surface
 // builder takes it (nodeShapeOf) -- must change by less than 2 % from 28 to 40 lattice nodes
 // across H and from 2562 to 10242 mesh nodes, and the shipped discretisation must be within 2 %

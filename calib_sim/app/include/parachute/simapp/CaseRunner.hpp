@@ -94,7 +94,7 @@ RunOptions::ResumePoint resumePointFrom(const std::filesystem::path& progress_fi
 /// rbc_duct: the observables that must all hold, over one transit, for a run to be steady, in
 /// summary.json's "steady_observables" order (x-y and x-z views' Ta and eps, then U_cell). Until
 /// 2026-12-17 only the x-y Ta and U_cell were checked; such runs met the criterion while eps and
-/// the x-z view still drifted by 0.3-1 % per transit (simulator.md, "Session 5").
+/// the x-z view still drifted by 0.3-1 % per transit (simulator-log.md, "Session of 2026-12-17, night", point 1).
 inline constexpr std::array<const char*, 5> kDuctSteadyObservables = {
     "taylor_deformation", "taylor_deformation_xz", "confinement", "confinement_xz", "cell_velocity"};
 

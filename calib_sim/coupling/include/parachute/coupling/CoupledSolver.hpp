@@ -51,7 +51,7 @@ struct CouplingConfig {
   /// Local node mobility m >= 0 (lattice units: velocity per force; 0 = off, the classical
   /// method): each node moves with u(X) + m F. The interpolated velocity u(X) is smooth on the
   /// kernel's scale, so membrane forces that vary from node to node (mesh-scale modes) move no
-  /// node and never relax; m F lets them relax locally. Experimental (simulator.md).
+  /// node and never relax; m F lets them relax locally. Experimental (simulator-log.md).
   double node_mobility = 0.0;
   /// Throws std::invalid_argument naming the field and value.
   void validate() const;
