@@ -54,6 +54,12 @@ add_test(NAME parachute_sim.ShipSurfaceShipsAFinishedSweepWithItsShapeCorrection
 set_tests_properties(parachute_sim.ShipSurfaceShipsAFinishedSweepWithItsShapeCorrection PROPERTIES
                      SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# run_sweep.sh, the shipped sweep's start: its flags, and the tiny sweep run through it on one rank.
+add_test(NAME parachute_sim.RunSweepStartsTheSweepWithTheFlagsThatDefineIt
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_sweep_test.sh ${CMAKE_CURRENT_SOURCE_DIR}/../scripts/run_sweep.sh
+                 ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny_sweep.toml ${CMAKE_CURRENT_BINARY_DIR}/run_sweep)
+set_tests_properties(parachute_sim.RunSweepStartsTheSweepWithTheFlagsThatDefineIt PROPERTIES TIMEOUT 300)
+
 # Validation (label validation): re-simulation of two shipped surface nodes (minutes) and the
 # rbc_duct resolution/mesh convergence (hours).
 add_executable(parachute_sim_app_validation ResimulationValidation.cpp ConvergenceValidation.cpp)
