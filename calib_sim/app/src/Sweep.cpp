@@ -589,6 +589,13 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
       fs::rename(case_dir / "run.log", case_dir / ("run-" + std::to_string(k_run) + ".log"), ec);
       const fs::path own = case_dir / ("final_shape-" + std::to_string(k_run) + ".json");
       fs::rename(case_dir / "final_shape.json", own);
+      // The piece's time series too, with the parts of its interruptions, so that the next
+      // piece's own (and its parts) do not overwrite them: timeseries-<k>[-part-<j>].h5.
+      fs::rename(case_dir / "timeseries.h5", case_dir / ("timeseries-" + std::to_string(k_run) + ".h5"), ec);
+      for (int j = 1; fs::exists(case_dir / ("timeseries-part-" + std::to_string(j) + ".h5")); ++j) {
+        fs::rename(case_dir / ("timeseries-part-" + std::to_string(j) + ".h5"),
+                   case_dir / ("timeseries-" + std::to_string(k_run) + "-part-" + std::to_string(j) + ".h5"), ec);
+      }
       ++(confirming ? out.confirmed : out.extended);
     } else if (fs::exists(progress)) {
       // Killed part-way (a first piece, or an extension): go on from the last progress shape.

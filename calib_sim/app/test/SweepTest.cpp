@@ -173,6 +173,8 @@ TEST(Sweep, ExtendingRunsUnsteadyCasesAgainFromTheirOwnFinalShapeAndKeepsTheEarl
   EXPECT_EQ(again.skipped, 0);
   ASSERT_TRUE(fs::exists(d / "case-0000" / "summary-1.json"));
   ASSERT_TRUE(fs::exists(d / "case-0000" / "run-1.log"));
+  EXPECT_TRUE(fs::exists(d / "case-0000" / "timeseries-1.h5"));  // the first piece's series, kept
+  EXPECT_TRUE(fs::exists(d / "case-0000" / "timeseries.h5"));    // and the second's
   const auto second = nlohmann::json::parse(std::ifstream(d / "case-0000" / "summary.json"));
   ASSERT_EQ(second.at("earlier_runs").size(), 1u);
   EXPECT_EQ(second["earlier_runs"][0].at("steps"), first.at("steps"));
@@ -442,6 +444,25 @@ TEST(Sweep, AnExtensionKilledPartWayGoesOnFromItsProgressShapeAndKeepsItsEarlier
   EXPECT_NEAR(now.at("transits_total").get<double>(),
               first.at("transits").get<double>() + now.at("transits").get<double>(), 1e-9);
   EXPECT_FALSE(fs::exists(c0 / "summary-2.json"));
+  EXPECT_TRUE(fs::exists(c0 / "timeseries-1.h5"));       // the first piece's series
+  EXPECT_TRUE(fs::exists(c0 / "timeseries-part-1.h5"));  // the second piece's, before its kill
+  EXPECT_TRUE(fs::exists(c0 / "timeseries.h5"));         // and after it
+  fs::remove_all(t.dir);
+}
+
+TEST(Sweep, AnExtensionKeepsTheSeriesOfAnInterruptedEarlierPieceUnderThatPiecesNumber) {
+  TinySweep t = tinySweepAfterFirstPieces("series_of_parts");
+  ASSERT_EQ(t.first_ran, 2);
+  const fs::path c0 = t.dir / "case-0000";
+  leaveAsInterrupted(c0, t.plan, t.plan.cases[0]);  // the first piece, killed
+  ASSERT_EQ(runSweep(t.plan, t.dir, t.options).resumed, 1);
+  ASSERT_TRUE(fs::exists(c0 / "timeseries-part-1.h5"));
+  t.options.extend_unsteady = true;
+  ASSERT_EQ(runSweep(t.plan, t.dir, t.options).extended, 2);
+  EXPECT_TRUE(fs::exists(c0 / "timeseries-1-part-1.h5"));  // piece 1 before its kill
+  EXPECT_TRUE(fs::exists(c0 / "timeseries-1.h5"));         // piece 1 after it
+  EXPECT_FALSE(fs::exists(c0 / "timeseries-part-1.h5"));   // piece 2 was not interrupted
+  EXPECT_TRUE(fs::exists(c0 / "timeseries.h5"));           // piece 2
   fs::remove_all(t.dir);
 }
 

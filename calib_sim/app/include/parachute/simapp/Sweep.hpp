@@ -97,7 +97,8 @@ struct SweepOptions {
   /// limit, each from its own final shape, for up to another run.max_transits (run.min_transits
   /// counts the transits already travelled; RunOptions::earlier_transits): a long
   /// relaxation is done in pieces that each finish (and can be committed) on their own. The
-  /// earlier runs are kept as summary-<k>.json / run-<k>.log and listed in the new summary's
+  /// earlier runs are kept as summary-<k>.json / run-<k>.log / final_shape-<k>.json /
+  /// timeseries-<k>.h5 (and timeseries-<k>-part-<j>.h5 for the parts of an interrupted piece) and listed in the new summary's
   /// `earlier_runs` (with the transits travelled so far in `transits_total`).
   bool extend_unsteady = false;
   /// With extend_unsteady: a case is extended while it has fewer pieces than this (0: no bound),
