@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Figures of a parachute-sim sweep, like the paper's: steady Ta against eps for each Ca,
-U_cell/U against eps, the steady silhouettes, the Ca_cell(Ta, eps) surface and the share of
+U_cell/U against eps, the steady silhouettes, the Ca_cell(Ta, eps) surface, how steep its
+inversion is (mu_s change per 0.01 of Ta) and the share of
 one cell's mu_s uncertainty that comes from not knowing which way up it entered.
 
 Reads DIR/sweep.json and every DIR/case-*/summary.json (finished cases; a case still running or
@@ -209,6 +210,25 @@ def main():
             ax.set_title(f"orientation's share of one cell's mu_s uncertainty (median {100 * np.median(inside):.1f} %"
                          f" over the domain)\n{state}", fontsize=8)
             save(fig, "orientation")
+
+        # How far one cell's mu_s moves for an error of 0.01 in its Ta: mu_s is eta U_cell / Ca_cell,
+        # so d ln mu_s = -(d ln Ca_cell / d Ta) dTa; central differences along Ta, and the
+        # domain's edge points, whose neighbour is outside, are left out.
+        if np.isfinite(values).sum() > 0 and len(ta_axis) > 2:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                slope = np.gradient(np.log(values), np.array(ta_axis), axis=1)
+            shift = 100.0 * 0.01 * np.abs(slope)
+            inside = shift[np.isfinite(shift)]
+            if inside.size:
+                fig, ax = plt.subplots(figsize=(6.4, 4.8))
+                mesh = ax.pcolormesh(ta_axis, eps_axis, shift, shading="auto", cmap="cividis",
+                                     vmin=0.0, vmax=float(np.percentile(inside, 95)))
+                bar = fig.colorbar(mesh, ax=ax)
+                bar.set_label("mu_s change per 0.01 of Ta, % (scale to the 95th pct.)")
+                draw_nodes(ax)
+                ax.set_title(f"how steep the inversion is (median {np.median(inside):.1f} % of mu_s per 0.01 of Ta"
+                             f" over the domain)\n{state}", fontsize=8)
+                save(fig, "sensitivity")
     for path in written:
         print(path)
 

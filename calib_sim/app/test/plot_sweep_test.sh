@@ -24,7 +24,7 @@ if [ -n "$surface_tool" ]; then
   "$surface_tool" analytic --out "$out/analytic.h5" > /dev/null
   "$surface_tool" grid "$out/analytic.h5" --n-ta 21 --n-eps 11 --out "$out/grid.csv" 2> /dev/null
   "$script" "$sweep" --grid "$out/grid.csv" --out-dir "$out" --prefix grid > "$out/list-grid.txt" || fail "with --grid: exited $?"
-  for f in surface orientation; do
+  for f in surface orientation sensitivity; do
     test -s "$out/grid-$f.png" || fail "no $out/grid-$f.png"
   done
 fi

@@ -49,7 +49,7 @@ echo "$info" | grep -q "name *rbc-default" || fail "the surface does not carry t
   fail "the shape correction is not the fitted one: $(head -c 80 "$out/default.shape-correction.json")"
 ls "$out" | grep -q "new" && fail "a temporary file was left: $(ls "$out")"
 if [ "$figures" != "--no-figures" ]; then
-  for f in ta-vs-eps velocity-ratio-vs-eps silhouettes surface orientation; do
+  for f in ta-vs-eps velocity-ratio-vs-eps silhouettes surface orientation sensitivity; do
     test -s "$out/figures/sweep-$f.png" || fail "no $out/figures/sweep-$f.png"
   done
 fi
