@@ -4,7 +4,8 @@
 # background, with the flags that define it, so that no session restarts it differently:
 #   every case from the resting disc (--no-continuation: the re-simulation test starts from rest
 #   too), unsteady cases extended piece after piece (--extend-unsteady, 4 pieces), the steady
-#   nodes at the two lowest Ca run on once (--confirm, session 13), 2 MPI ranks x 1 thread.
+#   nodes at the two lowest Ca run on once (--confirm, session 13), a case that diverged after a
+#   progress shape tried once more from it (--retry-diverged, session 13), 2 MPI ranks x 1 thread.
 # The binary is copied first (to BUILD/sweep-bin/parachute-sim-COMMIT, the commit it was built
 # from), so rebuilding while the sweep runs does not change the program under it. Its output
 # goes to OUT/sweep.log. A second start while one runs stops at once (the sweep holds
@@ -43,7 +44,7 @@ mpirun=$(command -v mpirun || true)
 # Named by the commit the binary was built from, as it reports it ("0.1.0 (7d2885b67c65)").
 built=$("$sim" --version | sed -n 's/.*(\(.*\)).*/\1/p')
 bin="$build/sweep-bin/parachute-sim-${built:-unknown}"
-args=(--threads 1 sweep "$sweep" --no-continuation --extend-unsteady --out "$out")
+args=(--threads 1 sweep "$sweep" --no-continuation --extend-unsteady --retry-diverged --out "$out")
 [[ -n "$confirm" ]] && args+=(--confirm "$confirm")
 if [[ "$ranks" == 1 ]]; then
   cmd=("$bin" "${args[@]}")

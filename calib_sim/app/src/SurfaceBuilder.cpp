@@ -162,6 +162,7 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, const SurfaceBuild
     record["git_commit"] = s.value("git_commit", std::string());
     record["pieces"] = pieces;
     if (s.contains("confirmation")) record["confirmation"] = s["confirmation"];
+    if (s.contains("retried_after_divergence")) record["retried_after_divergence"] = s["retried_after_divergence"];
     record["restarts"] = s.value("resumed", nlohmann::json::array()).size();
     node_records.push_back(record);
   }

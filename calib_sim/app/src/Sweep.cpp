@@ -237,6 +237,15 @@ bool confirmable(const fs::path& dir, const SweepCase& c, const SweepOptions& o)
   return fs::exists(dir / c.folder / "final_shape.json");
 }
 
+// A diverged case that retry_diverged takes on again: it left a progress shape, and it has not
+// been retried before (no diverged-1.json).
+bool retryable(const fs::path& dir, const SweepCase& c, const SweepOptions& o) {
+  if (!o.retry_diverged) return false;
+  const fs::path case_dir = dir / c.folder;
+  if (!fs::exists(case_dir / kProgressShapeFile) || fs::exists(case_dir / "diverged-1.json")) return false;
+  return readJson(case_dir / "summary.json").value("status", std::string()) == "diverged";
+}
+
 // A finished case that this run goes on with: extended (unsteady) or confirmed (steady).
 bool continuable(const fs::path& dir, const SweepCase& c, const SweepOptions& o) {
   return (o.extend_unsteady && extendable(dir, c, o.max_pieces)) || confirmable(dir, c, o);
@@ -527,14 +536,16 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     std::vector<Unit> units;
     for (const auto& c : plan.cases) {
       const bool done = finishedAndMatching(dir, plan, c);
-      const bool extension = done && continuable(dir, c, o);
-      if (done && !extension) {
+      const bool retry = done && retryable(dir, c, o);
+      const bool extension = done && !retry && continuable(dir, c, o);
+      if (done && !extension && !retry) {
         if (finished) ++*finished;
         continue;
       }
-      const int piece = earlierPieces(dir / c.folder) + (done ? 2 : 1);
-      const std::string claim = o.continuation && piece == 1 ? "column-" + std::to_string(c.size_index)
-                                                             : c.folder + ".piece-" + std::to_string(piece);
+      const int piece = earlierPieces(dir / c.folder) + (done && !retry ? 2 : 1);
+      const std::string claim = retry ? c.folder + ".retry-1"
+                                : o.continuation && piece == 1 ? "column-" + std::to_string(c.size_index)
+                                                               : c.folder + ".piece-" + std::to_string(piece);
       auto u = std::find_if(units.begin(), units.end(), [&](const Unit& x) { return x.claim == claim; });
       if (u == units.end()) u = units.insert(units.end(), Unit{claim, {}, 0.0, extension});
       u->cases.push_back(&c);
@@ -564,6 +575,14 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
     const fs::path case_dir = dir / c.folder;
     fs::create_directories(case_dir);
     recoverInterruptedExtension(case_dir);
+    // A diverged case taken on again: its diverged summary is kept aside, and the case resumes
+    // from its progress shape below, as a killed one does.
+    nlohmann::json divergence;
+    if (fs::exists(case_dir / "summary.json") && retryable(dir, c, o)) {
+      divergence = readJson(case_dir / "summary.json");
+      fs::rename(case_dir / "summary.json", case_dir / "diverged-1.json");
+      ++out.retried;
+    }
     bool extending = false, confirming = false;
     if (finishedAndMatching(dir, plan, c)) {
       confirming = confirmable(dir, c, o);
@@ -648,9 +667,10 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
       }
     }
     const auto t0 = std::chrono::steady_clock::now();
-    char head[160];
+    char head[256];
     std::snprintf(head, sizeof head, "%s (Ca %.4g, eps %.3g): %s", c.folder.c_str(), c.capillary_number,
-                  c.confinement, resume.active ? ("resumed after " + transitsText(resume.transits) + " transits").c_str()
+                  c.confinement, resume.active ? ((divergence.is_null() ? "resumed after " : "retried after its divergence from the progress shape at ") +
+                                                  transitsText(resume.transits) + " transits").c_str()
                                                : confirming ? "confirming its steady piece"
                                                : extending  ? "extended"
                                                             : "started");
@@ -664,8 +684,13 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
         s["earlier_runs"] = earlier;
         s["transits_total"] = transits_before + s.value("transits", 0.0);
         if (confirming) s["confirmation"] = confirmationRecord(earlier.back(), s, o.confirm_transits);
-        writeJsonAtomically(case_dir / "summary.json", s);
       }
+      if (fs::exists(case_dir / "diverged-1.json")) {
+        const nlohmann::json d = divergence.is_null() ? readJson(case_dir / "diverged-1.json") : divergence;
+        s["retried_after_divergence"] = nlohmann::json::array(
+            {{{"summary", "diverged-1.json"}, {"error", d.value("error", std::string())}, {"step", d.value("steps", 0)}}});
+      }
+      if (!earlier.empty() || s.contains("retried_after_divergence")) writeJsonAtomically(case_dir / "summary.json", s);
       char buf[256];
       std::snprintf(buf, sizeof buf, "%s Ta %.4f eps %.4f U_cell/U %.4f residual %.1e, %lld steps, %.1f MLUPS",
                     s.value("status", "?").c_str(), s.value("taylor_deformation", 0.0), s.value("confinement", 0.0),
@@ -715,7 +740,7 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
       took = true;
       for (const SweepCase* c : u.cases) runOne(*c);
     }
-    if (!took || (!o.extend_unsteady && o.confirm_cases.empty())) break;
+    if (!took || (!o.extend_unsteady && o.confirm_cases.empty() && !o.retry_diverged)) break;
     units = unitsLeft(nullptr);
   }
   refineSteadyCases(plan, dir, o, claims, say, out);

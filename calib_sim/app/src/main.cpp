@@ -132,6 +132,9 @@ int main(int argc, char** argv) {
   sweep->add_option("--confirm-transits", confirm_transits,
                     "with --confirm: the transits the piece must travel before it may be called steady again")
       ->check(CLI::PositiveNumber);
+  bool retry_diverged = false;
+  sweep->add_flag("--retry-diverged", retry_diverged,
+                  "run a case that diverged once more from its last progress shape (the fluid from rest), once");
   double progress_every = SweepOptions{}.progress_every_transits;
   sweep->add_option("--progress-every", progress_every,
                     "write each case's progress_shape.json every this many transits, so that a killed sweep "
@@ -295,12 +298,13 @@ int main(int argc, char** argv) {
           o.max_pieces = max_pieces;
           o.confirm_cases = confirm_cases;
           o.confirm_transits = confirm_transits;
+          o.retry_diverged = retry_diverged;
           o.refine_resolutions = refine;
           o.progress_every_transits = progress_every;
           o.log = printLine;
           const SweepOutcome r = runSweep(plan, sweep_out, o);
           printLine("[sweep " + std::to_string(rank) + "/" + std::to_string(ranks) + "] done: ran " +
-                    std::to_string(r.ran) + " (" + std::to_string(r.diverged) + " diverged, " + std::to_string(r.extended) + " extended, " + std::to_string(r.confirmed) + " confirmed, " + std::to_string(r.resumed) + " resumed, " + std::to_string(r.refined) + " refinement runs), skipped " +
+                    std::to_string(r.ran) + " (" + std::to_string(r.diverged) + " diverged, " + std::to_string(r.extended) + " extended, " + std::to_string(r.confirmed) + " confirmed, " + std::to_string(r.retried) + " retried, " + std::to_string(r.resumed) + " resumed, " + std::to_string(r.refined) + " refinement runs), skipped " +
                     std::to_string(r.skipped) + " of " + std::to_string(r.total));
         }
       } catch (const std::exception& e) {

@@ -497,6 +497,50 @@ TEST(Sweep, AConfirmationKilledPartWayGoesOnAsAConfirmationAndOneKilledBeforeIts
   fs::remove_all(t.dir);
 }
 
+// A case that diverged part-way: its progress shape is there (written before), and its summary
+// is the one Sweep.cpp writes for a SimulationError.
+void leaveAsDiverged(const fs::path& case_dir, const SweepPlan& p, const SweepCase& c, bool with_progress) {
+  leaveAsInterrupted(case_dir, p, c);
+  if (!with_progress) fs::remove(case_dir / kProgressShapeFile);
+  writeJsonAtomically(case_dir / "summary.json",
+                      {{"status", "diverged"}, {"steady", false}, {"error", "test: membrane nodes crossed a wall"},
+                       {"steps", 123}, {"parameters", toJson(p.caseConfig(c))}});
+}
+
+TEST(Sweep, RetriesADivergedCaseOnceFromItsProgressShapeAndKeepsTheDivergence) {
+  TinySweep t = tinySweepAfterFirstPieces("retry_diverged");
+  ASSERT_EQ(t.first_ran, 2);
+  const fs::path c0 = t.dir / "case-0000", c1 = t.dir / "case-0001";
+  leaveAsDiverged(c0, t.plan, t.plan.cases[0], true);
+  leaveAsDiverged(c1, t.plan, t.plan.cases[1], false);  // no progress shape: it would only repeat itself
+  EXPECT_EQ(runSweep(t.plan, t.dir, t.options).ran, 0);  // off by default
+  t.options.retry_diverged = true;
+  std::vector<std::string> lines;
+  t.options.log = [&](const std::string& line) { lines.push_back(line); };
+  const SweepOutcome r = runSweep(t.plan, t.dir, t.options);
+  EXPECT_EQ(r.retried, 1);
+  EXPECT_EQ(r.resumed, 1);
+  EXPECT_EQ(r.ran, 1);
+  EXPECT_TRUE(std::any_of(lines.begin(), lines.end(), [](const std::string& l) {
+    return l.find("case-0000 (Ca 0.6, eps 0.6): retried after its divergence from the progress shape") != std::string::npos;
+  }));
+  ASSERT_TRUE(fs::exists(c0 / "diverged-1.json"));
+  EXPECT_EQ(readJson(c0 / "diverged-1.json").at("status"), "diverged");
+  const auto now = readJson(c0 / "summary.json");
+  EXPECT_NE(now.at("status"), "diverged");
+  ASSERT_EQ(now.at("retried_after_divergence").size(), 1u);
+  EXPECT_EQ(now["retried_after_divergence"][0].at("error"), "test: membrane nodes crossed a wall");
+  EXPECT_EQ(now["retried_after_divergence"][0].at("step"), 123);
+  EXPECT_EQ(now.at("resumed").size(), 1u);
+  EXPECT_EQ(readJson(c1 / "summary.json").at("status"), "diverged");
+  EXPECT_FALSE(fs::exists(c1 / "diverged-1.json"));
+  // Once only: diverged again, it stays so.
+  leaveAsDiverged(c0, t.plan, t.plan.cases[0], true);
+  EXPECT_EQ(runSweep(t.plan, t.dir, t.options).ran, 0);
+  EXPECT_EQ(readJson(c0 / "summary.json").at("status"), "diverged");
+  fs::remove_all(t.dir);
+}
+
 TEST(RunCase, StartsFromAShapeOfAnotherResolutionAtTheSamePhysicalPlace) {
   const fs::path a = freshDir("seq_coarse");
   const fs::path b = freshDir("seq_fine");

@@ -20,5 +20,5 @@ test -f "$out/.claims/lock"                    # rank 0's folder lock (released 
 # A second run skips both.
 "$mpirun" --allow-run-as-root --oversubscribe -np 2 "$sim" --threads 1 sweep "$sweep" --out "$out" \
   --no-snapshots > "$out.log2" 2>&1 || { cat "$out.log2"; exit 1; }
-grep -q 'done: ran 0 (0 diverged, 0 extended, 0 confirmed, 0 resumed, 0 refinement runs), skipped 2 of 2' "$out.log2"
+grep -q 'done: ran 0 (0 diverged, 0 extended, 0 confirmed, 0 retried, 0 resumed, 0 refinement runs), skipped 2 of 2' "$out.log2"
 echo "mpi sweep: ok"

@@ -11,7 +11,7 @@ rm -rf "$out"
 mkdir -p "$out"
 fail() { echo "failed: $*"; exit 1; }
 cmd=$(bash "$script" --print --build "$build")
-echo "$cmd" | grep -q -- "sweep calib_sim/cases/sweep.toml --no-continuation --extend-unsteady --out calib_sim/sweeps/default" ||
+echo "$cmd" | grep -q -- "sweep calib_sim/cases/sweep.toml --no-continuation --extend-unsteady --retry-diverged --out calib_sim/sweeps/default" ||
   fail "the shipped sweep's flags are not in: $cmd"
 echo "$cmd" | grep -q -- "--confirm case-0000,case-0001,case-0009,case-0017,case-0032,case-0033,case-0041" ||
   fail "the confirmation list is not in: $cmd"
@@ -19,7 +19,7 @@ if bash "$script" --ranks 0 --print > "$out/bad.txt" 2>&1; then fail "--ranks 0 
 grep -q -- "--ranks '0'" "$out/bad.txt" || fail "the refusal does not name --ranks: $(cat "$out/bad.txt")"
 bash "$script" --foreground --ranks 1 --confirm "" --build "$build" --sweep "$sweep" --out "$out/tiny" ||
   fail "the tiny sweep exited $?: $(tail -5 "$out/tiny/sweep.log")"
-grep -q "done: ran 8 (0 diverged, 6 extended, 0 confirmed" "$out/tiny/sweep.log" ||
+grep -q "done: ran 8 (0 diverged, 6 extended, 0 confirmed, 0 retried" "$out/tiny/sweep.log" ||
   fail "not 2 first pieces and 6 extensions: $(grep 'done:' "$out/tiny/sweep.log")"
 test -f "$out/tiny/case-0001/summary-3.json" || fail "case-0001 has no fourth piece"
 ls "$out/tiny/.claims/"*/ | grep -q "^case-0000.piece-1$" || fail "not one claim per case (continuation on?)"

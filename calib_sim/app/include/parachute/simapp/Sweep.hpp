@@ -116,6 +116,14 @@ struct SweepOptions {
   /// that is not a case of the sweep is a CaseError.
   std::vector<std::string> confirm_cases;
   double confirm_transits = 20.0;
+  /// A case that diverged after writing a progress shape (with this sweep's parameters) goes on
+  /// once more from that shape, with the fluid started again from rest around it: a different
+  /// path to the same steady state, which tells a numerical accident from a state the
+  /// discretisation cannot hold. The diverged summary is kept as diverged-1.json and listed in
+  /// the new summary's "retried_after_divergence". Once per case: a case that diverges again
+  /// stays diverged. A case that diverged without a progress shape would only repeat itself
+  /// (the run is deterministic) and is not retried.
+  bool retry_diverged = false;
   /// Grid sequencing for the discretisation error: after the cases, every steady case is run
   /// again (each one by the rank that claims it) at each of these resolutions (lattice nodes across H, each
   /// larger than the case's), from its own final shape, into case-XXXX/refine-<N>/ (the same
@@ -137,6 +145,7 @@ struct SweepOutcome {
   int diverged = 0;    ///< of those, by this rank
   int extended = 0;    ///< of those, unsteady cases run again from their own final shape
   int confirmed = 0;   ///< of those, steady cases run on from their own final shape (confirm_cases)
+  int retried = 0;     ///< of those, diverged cases run on from their last progress shape (retry_diverged)
   int resumed = 0;     ///< of those, interrupted cases continued from their progress_shape.json
   int refined = 0;     ///< refinement runs (refine_resolutions) made by this rank
 };
