@@ -132,28 +132,6 @@ struct FlowRateControl {
   }
 };
 
-// Which nodes crossed the walls (half-way between the last fluid node and the first solid one,
-// at -0.5 and n - 0.5 in lattice units), how many, and the one furthest beyond, with its place.
-template <class Span>
-std::string wallCrossing(const Span& X, const Span& Y, const Span& Z, bool walls_y, double ny, double nz) {
-  std::size_t count = 0, worst = 0;
-  double worst_depth = 0.0;
-  for (std::size_t i = 0; i < X.size(); ++i) {
-    double depth = std::max(-0.5 - Z[i], Z[i] - (nz - 0.5));
-    if (walls_y) depth = std::max({depth, -0.5 - Y[i], Y[i] - (ny - 0.5)});
-    if (depth >= 0.0) {
-      if (count == 0 || depth > worst_depth) worst = i, worst_depth = depth;
-      ++count;
-    }
-  }
-  char buf[200];
-  std::snprintf(buf, sizeof buf,
-                "%zu membrane node(s) crossed a wall; node %zu furthest, %.3g lattice units beyond it at "
-                "(x, y, z) = (%.2f, %.2f, %.2f)",
-                count, worst, worst_depth, X[worst], Y[worst], Z[worst]);
-  return buf;
-}
-
 std::string advanceGuarded(coupling::CoupledSolver& solver, long n, bool walls_y, double ny, double nz,
                            FlowRateControl* control = nullptr) {
   for (long k = 0; k < n; ++k) {
@@ -168,7 +146,7 @@ std::string advanceGuarded(coupling::CoupledSolver& solver, long n, bool walls_y
       inside = inside && Z[i] > -0.5 && Z[i] < nz - 0.5 && (!walls_y || (Y[i] > -0.5 && Y[i] < ny - 0.5));
     }
     if (!finite) return "non-finite membrane node positions";
-    if (!inside) return wallCrossing(X, Y, Z, walls_y, ny, nz);
+    if (!inside) return describeWallCrossing(X, Y, Z, walls_y, ny, nz);
   }
   return {};
 }

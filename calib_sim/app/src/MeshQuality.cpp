@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <utility>
 
@@ -68,6 +69,27 @@ MeshQuality FoldDetector::check(const double* x, const double* y, const double* 
   }
   q.max_dihedral_deg = std::acos(std::clamp(min_cos, -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
   return q;
+}
+
+std::string describeWallCrossing(std::span<const double> x, std::span<const double> y, std::span<const double> z,
+                                 bool walls_y, double ny, double nz) {
+  std::size_t count = 0, worst = 0;
+  double worst_depth = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    double depth = std::max(-0.5 - z[i], z[i] - (nz - 0.5));
+    if (walls_y) depth = std::max({depth, -0.5 - y[i], y[i] - (ny - 0.5)});
+    if (depth >= 0.0) {
+      if (count == 0 || depth > worst_depth) worst = i, worst_depth = depth;
+      ++count;
+    }
+  }
+  if (count == 0) return {};
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "%zu membrane node(s) crossed a wall; node %zu furthest, %.3g lattice units beyond it at "
+                "(x, y, z) = (%.2f, %.2f, %.2f)",
+                count, worst, worst_depth, x[worst], y[worst], z[worst]);
+  return buf;
 }
 
 }  // namespace parachute::simapp

@@ -44,5 +44,19 @@ TEST(MeshQuality, NodeMovedAcrossItsRingInvertsTriangles) {
   EXPECT_GT(q.inverted_triangles, 0) << "sharp edges " << q.sharp_edges << ", max angle " << q.max_dihedral_deg;
 }
 
+TEST(WallCrossing, NamesTheNodeFurthestBeyondAWallAndCountsThemAll) {
+  // A 16 x 16 cross-section: walls at -0.5 and 15.5 in y and z.
+  std::vector<double> x = {1.0, 2.0, 3.0, 4.0}, y = {8.0, 8.0, 15.6, 8.0}, z = {8.0, -0.75, 8.0, 15.0};
+  EXPECT_EQ(describeWallCrossing(x, y, z, true, 16, 16),
+            "2 membrane node(s) crossed a wall; node 1 furthest, 0.25 lattice units beyond it at (x, y, z) = "
+            "(2.00, 8.00, -0.75)");
+  // Without walls in y (the capsule's shear channel) only the z crossing counts.
+  EXPECT_EQ(describeWallCrossing(x, y, z, false, 16, 16),
+            "1 membrane node(s) crossed a wall; node 1 furthest, 0.25 lattice units beyond it at (x, y, z) = "
+            "(2.00, 8.00, -0.75)");
+  z[1] = 0.0;
+  EXPECT_EQ(describeWallCrossing(x, y, z, false, 16, 16), "");  // inside, 0.5 from the wall
+}
+
 }  // namespace
 }  // namespace parachute::simapp

@@ -15,6 +15,8 @@
 
 #include <array>
 #include <cstddef>
+#include <span>
+#include <string>
 #include <vector>
 
 namespace parachute::simapp {
@@ -42,5 +44,13 @@ class FoldDetector {
   std::vector<int> link_sharp_;
   double cos_fold_;
 };
+
+/// The duct's walls lie half-way between the last fluid node and the first solid one: at -0.5
+/// and n - 0.5 in lattice units, in z always and in y when `walls_y`. Empty when every node is
+/// strictly inside; else how many nodes are on or beyond a wall, and the one furthest beyond,
+/// with its depth and position ("N membrane node(s) crossed a wall; node I furthest, D lattice
+/// units beyond it at (x, y, z) = (X, Y, Z)"). The three spans have one entry per node.
+std::string describeWallCrossing(std::span<const double> x, std::span<const double> y, std::span<const double> z,
+                                 bool walls_y, double ny, double nz);
 
 }  // namespace parachute::simapp
