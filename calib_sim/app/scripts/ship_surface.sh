@@ -11,10 +11,11 @@
 #   3. parachute-surface info on it;
 #   4. the sweep's figures (prefix "sweep") into docs/images (--figures-dir), from the surface's
 #      own grid.
-#   --exclude-unsteady-after N is passed to step 1: cases still unsteady after N pieces (the
-#   sweep's --max-pieces) are left out of the table and named in the surface.
+#   --exclude-unsteady-after N and --exclude-diverged are passed to step 1: cases still unsteady
+#   after N pieces (the sweep's --max-pieces), and cases that diverged past retrying, are left out
+#   of the table and named in the surface.
 # Then run the re-simulation test against it:  ctest --preset validation -R Resimulation
-# Usage: calib_sim/app/scripts/ship_surface.sh SWEEP_DIR [--out FILE] [--build DIR] [--figures-dir DIR | --no-figures] [--no-correction] [--exclude-unsteady-after N]
+# Usage: calib_sim/app/scripts/ship_surface.sh SWEEP_DIR [--out FILE] [--build DIR] [--figures-dir DIR | --no-figures] [--no-correction] [--exclude-unsteady-after N] [--exclude-diverged] [--exclude-diverged]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
 sweep="" out="$root/data/surfaces/default.h5" build="$root/build/release" figures=1 figures_dir="$root/docs/images" correction=1
@@ -27,6 +28,7 @@ while [[ $# -gt 0 ]]; do
     --no-correction) correction=0; shift ;;
     --figures-dir) figures_dir="$2"; shift 2 ;;
     --exclude-unsteady-after) surface_options+=(--exclude-unsteady-after "$2"); shift 2 ;;
+    --exclude-diverged) surface_options+=(--exclude-diverged); shift ;;
     -*) echo "ship_surface.sh: unknown option '$1'" >&2; exit 2 ;;
     *) sweep="$1"; shift ;;
   esac

@@ -73,7 +73,7 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, const SurfaceBuild
   }
   const double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<surface::SurfaceNode> nodes(cases.size());
-  std::vector<std::string> missing, unsteady, excluded;
+  std::vector<std::string> missing, unsteady, excluded, excluded_diverged;
   nlohmann::json node_records = nlohmann::json::array();
   nlohmann::json case_parameters;
   for (const auto& c : cases) {
@@ -105,8 +105,17 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, const SurfaceBuild
     const std::string status = s.value("status", std::string("?"));
     record["status"] = status;
     if (status == "diverged") {
-      unsteady.push_back(folder + " (diverged)");
-      record["error"] = s.value("error", std::string());
+      const std::string error = s.value("error", std::string());
+      record["error"] = error;
+      const bool retried = fs::exists(dir / folder / "diverged-1.json");
+      const bool past_retrying = retried || !fs::exists(dir / folder / kProgressShapeFile);
+      if (options.exclude_diverged && past_retrying) {
+        excluded_diverged.push_back(folder + " (" + (retried ? "diverged again after its retry: " : "diverged: ") +
+                                    error + ")");
+        record["excluded"] = retried ? "diverged twice" : "diverged, no progress shape to retry from";
+      } else {
+        unsteady.push_back(folder + (past_retrying ? " (diverged)" : " (diverged; sweep --retry-diverged can take it on again)"));
+      }
       node_records.push_back(record);
       continue;
     }
@@ -170,7 +179,7 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, const SurfaceBuild
     report->total = static_cast<int>(cases.size());
     report->missing = static_cast<int>(missing.size());
     report->unsteady = static_cast<int>(unsteady.size());
-    report->excluded = static_cast<int>(excluded.size());
+    report->excluded = static_cast<int>(excluded.size() + excluded_diverged.size());
   }
   const bool complete = missing.empty() && unsteady.empty();
   if (!complete && !options.allow_incomplete) {
@@ -195,6 +204,10 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, const SurfaceBuild
     p.description += " " + std::to_string(excluded.size()) + " of " + std::to_string(cases.size()) +
                      " nodes left out, unsteady after the sweep's whole piece budget: " + listOf(excluded) + ".";
   }
+  if (!excluded_diverged.empty()) {
+    p.description += " " + std::to_string(excluded_diverged.size()) + " of " + std::to_string(cases.size()) +
+                     " nodes left out, diverged: " + listOf(excluded_diverged) + ".";
+  }
   p.generator = std::string("parachute-sim ") + kVersion;
   p.software_version = kVersion;
   p.git_commit = kGitCommit;
@@ -206,6 +219,7 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, const SurfaceBuild
                            {"complete", complete},
                            {"excluded_unsteady", excluded},
                            {"exclude_unsteady_after_pieces", options.exclude_unsteady_after_pieces},
+                           {"excluded_diverged", excluded_diverged},
                            {"nodes", node_records}};
   p.parameters_json = params.dump();
   try {

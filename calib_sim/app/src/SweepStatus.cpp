@@ -159,7 +159,8 @@ std::vector<std::string> describeSweepProgress(const SweepProgress& s) {
   std::snprintf(buf, sizeof buf,
                 "sweep '%s': %d cases: %d steady, %d unsteady (to extend with --extend-unsteady), %d diverged, "
                 "%d in progress, %d not started; the surface needs all %d steady (or, with surface "
-                "--exclude-unsteady-after N, the unsteady ones after N pieces)",
+                "--exclude-unsteady-after N / --exclude-diverged, the unsteady ones after N pieces and the "
+                "diverged ones past retrying left out)",
                 s.name.c_str(), total, s.count(CaseState::steady), s.count(CaseState::unsteady),
                 s.count(CaseState::diverged), s.count(CaseState::in_progress), s.count(CaseState::not_started), total);
   lines.emplace_back(buf);

@@ -159,6 +159,10 @@ int main(int argc, char** argv) {
                    "leave out, and name in the surface, cases still unsteady after this many pieces (the "
                    "sweep's --max-pieces); other unsteady cases still refuse")
       ->check(CLI::PositiveNumber);
+  bool exclude_diverged = false;
+  surf->add_flag("--exclude-diverged", exclude_diverged,
+                 "leave out, and name in the surface, cases that diverged and could not be retried (or diverged "
+                 "again after sweep --retry-diverged)");
 
   std::string status_dir;
   CLI::App* status = app.add_subcommand("status", "where a sweep folder stands, case by case (read from its files)");
@@ -226,12 +230,11 @@ int main(int argc, char** argv) {
     }
     if (*surf) {
       SurfaceBuildReport report;
-      const auto surface = buildSurface(surface_dir, SurfaceBuildOptions{allow_incomplete, exclude_unsteady_after}, &report);
+      const auto surface = buildSurface(surface_dir, SurfaceBuildOptions{allow_incomplete, exclude_unsteady_after, exclude_diverged}, &report);
       surface.save(surface_out);
       std::printf("surface '%s' (%d of %d nodes steady%s%s) -> %s\n", surface.provenance().name.c_str(),
                   report.steady(), report.total,
-                  report.excluded > 0 ? ("; " + std::to_string(report.excluded) + " left out, unsteady after " +
-                                         std::to_string(exclude_unsteady_after) + " pieces").c_str() : "",
+                  report.excluded > 0 ? ("; " + std::to_string(report.excluded) + " left out (see the description)").c_str() : "",
                   report.complete() ? "" : "; INCOMPLETE PREVIEW", surface_out.c_str());
       for (const auto& w : surface.warnings()) std::printf("  warning: %s\n", w.c_str());
       return 0;

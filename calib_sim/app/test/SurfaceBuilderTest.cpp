@@ -267,6 +267,45 @@ TEST(SurfaceBuilder, AnUnsteadyCaseWithPiecesLeftOrADivergedOneStillRefuses) {
   EXPECT_THROW(buildSurface(f.dir, SurfaceBuildOptions{false, -1}), SurfaceBuildError);
 }
 
+TEST(SurfaceBuilder, LeavesOutADivergedCaseOnlyOnceTheSweepCanDoNoMoreForIt) {
+  FakeSweep f("surface_diverged");
+  writeJsonAtomically(f.dir / "case-0008" / "summary.json",
+                      {{"status", "diverged"}, {"steady", false}, {"error", "diverged at step 7: test"}});
+  writeJsonAtomically(f.dir / "case-0008" / kProgressShapeFile, {{"transits", 28.4}});
+  // It left a progress shape and was not retried: sweep --retry-diverged can still take it on.
+  try {
+    buildSurface(f.dir, SurfaceBuildOptions{false, 0, true});
+    FAIL() << "a diverged case that can be retried was left out";
+  } catch (const SurfaceBuildError& e) {
+    EXPECT_NE(std::string(e.what()).find("case-0008 (diverged; sweep --retry-diverged can take it on again)"),
+              std::string::npos)
+        << e.what();
+  }
+  // Retried and diverged again: left out and named, with its error.
+  writeJsonAtomically(f.dir / "case-0008" / "diverged-1.json", {{"status", "diverged"}});
+  EXPECT_THROW(buildSurface(f.dir, false), SurfaceBuildError);  // off by default
+  SurfaceBuildReport r;
+  const auto s = buildSurface(f.dir, SurfaceBuildOptions{false, 0, true}, &r);
+  EXPECT_TRUE(r.complete());
+  EXPECT_EQ(r.excluded, 1);
+  EXPECT_EQ(r.steady(), 14);
+  EXPECT_FALSE(s.node(1, 3).steady);
+  EXPECT_EQ(s.provenance().name, "fake");
+  EXPECT_NE(s.provenance().description.find(
+                "1 of 15 nodes left out, diverged: case-0008 (diverged again after its retry: diverged at step 7: test)"),
+            std::string::npos)
+      << s.provenance().description;
+  const auto params = nlohmann::json::parse(s.provenance().parameters_json);
+  ASSERT_EQ(params["excluded_diverged"].size(), 1u);
+  EXPECT_EQ(params["nodes"][8]["excluded"].get<std::string>(), "diverged twice");
+  // No progress shape to retry from: left out too.
+  fs::remove(f.dir / "case-0008" / "diverged-1.json");
+  fs::remove(f.dir / "case-0008" / kProgressShapeFile);
+  const auto params2 =
+      nlohmann::json::parse(buildSurface(f.dir, SurfaceBuildOptions{false, 0, true}).provenance().parameters_json);
+  EXPECT_EQ(params2["nodes"][8]["excluded"].get<std::string>(), "diverged, no progress shape to retry from");
+}
+
 TEST(SurfaceBuilder, FolderWithoutSweepJsonIsAnError) {
   const fs::path d = fs::temp_directory_path() / ("parachute_simapp_nosweep_" + std::to_string(::getpid()));
   fs::create_directories(d);

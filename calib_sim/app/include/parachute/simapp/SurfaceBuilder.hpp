@@ -11,6 +11,10 @@
 // stays out of the table, like a node off its column's rising run, and is named in the
 // description and in the provenance ("excluded_unsteady"). A missing or diverged case, or an
 // unsteady one with pieces left, still refuses.
+// With `exclude_diverged`, a case that diverged and that the sweep can do no more for -- it was
+// retried from its progress shape and diverged again (diverged-1.json beside it), or it left no
+// progress shape to retry from -- is left out the same way and named with its error; a diverged
+// case that `sweep --retry-diverged` could still take on refuses.
 
 #include <parachute/surface/CalibrationSurface.hpp>
 
@@ -30,7 +34,7 @@ struct SurfaceBuildReport {
   int total = 0;
   int missing = 0;
   int unsteady = 0;   ///< finished but not steady (or diverged), and not excluded
-  int excluded = 0;   ///< unsteady after the whole piece budget, left out by exclude_unsteady_after_pieces
+  int excluded = 0;   ///< left out: unsteady after the whole piece budget, or diverged past retrying
   bool complete() const noexcept { return missing == 0 && unsteady == 0; }
   int steady() const noexcept { return total - missing - unsteady - excluded; }
 };
@@ -38,6 +42,7 @@ struct SurfaceBuildReport {
 struct SurfaceBuildOptions {
   bool allow_incomplete = false;
   int exclude_unsteady_after_pieces = 0;  ///< 0: every case must be steady
+  bool exclude_diverged = false;
 };
 
 /// A node's shape from a case's summary.json (or progress_shape.json): the x-y view's Ta and
@@ -60,7 +65,7 @@ surface::CalibrationSurface buildSurface(const std::filesystem::path& sweep_dir,
                                          SurfaceBuildReport* report = nullptr);
 inline surface::CalibrationSurface buildSurface(const std::filesystem::path& sweep_dir, bool allow_incomplete,
                                                 SurfaceBuildReport* report = nullptr) {
-  return buildSurface(sweep_dir, SurfaceBuildOptions{allow_incomplete, 0}, report);
+  return buildSurface(sweep_dir, SurfaceBuildOptions{allow_incomplete, 0, false}, report);
 }
 
 }  // namespace parachute::simapp
