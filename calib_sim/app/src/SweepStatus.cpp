@@ -103,6 +103,14 @@ SweepProgress readSweepProgress(const fs::path& dir) {
       p.confirming = after_steady_piece;
       p.transits = earlier_transits + numberOr(record, "transits", 0.0);
       p.written_utc = record.value("written_utc", std::string());
+    } else if (p.pieces > 0) {
+      // An extension (or confirmation) that has begun and not yet written a progress shape, or
+      // was stopped before it did (the next sweep run puts its last piece back and goes on).
+      p.state = CaseState::in_progress;
+      p.confirming = after_steady_piece;
+      p.transits = earlier_transits;
+      out.cases.push_back(p);
+      continue;
     } else {
       out.cases.push_back(p);
       continue;

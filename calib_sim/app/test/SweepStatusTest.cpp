@@ -114,6 +114,18 @@ TEST(SweepStatus, ShowsARunningConfirmationAndHowFarAFinishedOneMovedTheNodesTa)
   EXPECT_EQ(lines[5].find("running"), std::string::npos) << lines[5];
 }
 
+TEST(SweepStatus, AnExtensionBeforeItsFirstProgressShapeIsInProgressNotNotStarted) {
+  SweepFolder f;
+  // case-0005: piece 1 finished unsteady and moved aside; piece 2 has written nothing yet.
+  writeJsonAtomically(f.dir / "case-0005" / "summary-1.json", readJson(f.dir / "case-0001" / "summary.json"));
+  const SweepProgress p = readSweepProgress(f.dir);
+  EXPECT_EQ(p.cases[5].state, CaseState::in_progress);
+  EXPECT_EQ(p.cases[5].pieces, 1);
+  EXPECT_DOUBLE_EQ(p.cases[5].transits, 60.0);
+  EXPECT_FALSE(p.cases[5].confirming);
+  EXPECT_EQ(p.count(CaseState::not_started), 0);
+}
+
 TEST(SweepStatus, AFolderWithoutSweepJsonIsAnErrorNamingIt) {
   const fs::path empty = fs::temp_directory_path() / ("parachute_no_sweep_" + std::to_string(::getpid()));
   fs::create_directories(empty);

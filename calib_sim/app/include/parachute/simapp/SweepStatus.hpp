@@ -9,7 +9,9 @@
 //   unsteady     summary.json from a piece that hit a limit (`--extend-unsteady` continues it),
 //   diverged     summary.json says so (not retried),
 //   in progress  no summary.json, a progress_shape.json: running now, or interrupted (a sweep
-//                run again resumes it); the files cannot tell which, the time it was written can,
+//                run again resumes it); the files cannot tell which, the time it was written can;
+//                or no summary.json but earlier pieces: an extension that has not yet written
+//                its first progress shape (or was stopped before: the next run puts it back),
 //   not started  neither.
 // Ta and eps are the surface's node values (nodeShapeOf: the mean of the two views). A steady
 // case that was run on by `sweep --confirm` shows how far its Ta moved ("confirm" column).
