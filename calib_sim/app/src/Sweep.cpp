@@ -225,10 +225,15 @@ bool extendable(const fs::path& dir, const SweepCase& c, int max_pieces) {
   return continue_it && fs::exists(dir / c.folder / "final_shape.json");
 }
 
+// Whether the case is one of confirm_cases.
+bool namedForConfirmation(const SweepCase& c, const SweepOptions& o) {
+  return std::find(o.confirm_cases.begin(), o.confirm_cases.end(), c.folder) != o.confirm_cases.end();
+}
+
 // A steady case named in confirm_cases whose steady piece no later piece has run on from yet
 // (no earlier piece was steady), with its final shape.
 bool confirmable(const fs::path& dir, const SweepCase& c, const SweepOptions& o) {
-  if (std::find(o.confirm_cases.begin(), o.confirm_cases.end(), c.folder) == o.confirm_cases.end()) return false;
+  if (!namedForConfirmation(c, o)) return false;
   const nlohmann::json s = readJson(dir / c.folder / "summary.json");
   if (s.value("status", std::string()) != "steady" || !steadyUnderTheDuctCriterion(s)) return false;
   for (const auto& e : s.value("earlier_runs", nlohmann::json::array())) {
@@ -633,8 +638,7 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
         transits_before = previous.value("transits_total", previous.value("transits", 0.0));
         earlier = earlierRunsThrough(previous, pieces);
         // An interrupted confirmation goes on as one: the piece it continues was steady and named.
-        confirming = previous.value("status", std::string()) == "steady" &&
-                     std::find(o.confirm_cases.begin(), o.confirm_cases.end(), c.folder) != o.confirm_cases.end();
+        confirming = previous.value("status", std::string()) == "steady" && namedForConfirmation(c, o);
       }
       std::error_code none;
       fs::rename(case_dir / "timeseries.h5",
