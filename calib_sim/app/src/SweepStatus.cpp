@@ -29,15 +29,14 @@ double numberOr(const nlohmann::json& j, const char* key, double fallback) {
   return j.contains(key) && j[key].is_number() ? j[key].get<double>() : fallback;
 }
 
-// The node's Ta (mean of the views where both are there) "before" or "after" in a summary's
-// confirmation record (Sweep.cpp); NaN without one.
+// The node's Ta "before" or "after" in a summary's confirmation record (Sweep.cpp), as the
+// surface takes it from a summary (nodeShapeOf: the mean of the views where both are there).
 double confirmedTaylor(const nlohmann::json& confirmation, const char* when) {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  const auto at = [&](const char* key) {
-    return confirmation.contains(key) ? numberOr(confirmation[key], when, nan) : nan;
-  };
-  const double xy = at("taylor_deformation"), xz = at("taylor_deformation_xz");
-  return std::isfinite(xz) ? 0.5 * (xy + xz) : xy;
+  nlohmann::json views;
+  for (const char* key : {"taylor_deformation", "taylor_deformation_xz", "confinement", "confinement_xz"}) {
+    if (confirmation.contains(key) && confirmation[key].contains(when)) views[key] = confirmation[key][when];
+  }
+  return nodeShapeOf(views).taylor_deformation;
 }
 
 }  // namespace

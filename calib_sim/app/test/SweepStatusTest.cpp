@@ -97,7 +97,9 @@ TEST(SweepStatus, ShowsARunningConfirmationAndHowFarAFinishedOneMovedTheNodesTa)
   writeJsonAtomically(f.dir / "case-0000" / "summary-1.json", confirmed);
   confirmed["taylor_deformation"] = 0.21;
   confirmed["confirmation"] = {{"taylor_deformation", {{"before", 0.20}, {"after", 0.21}}},
-                               {"taylor_deformation_xz", {{"before", 0.24}, {"after", 0.24}}}};
+                               {"taylor_deformation_xz", {{"before", 0.24}, {"after", 0.24}}},
+                               {"confinement", {{"before", 0.80}, {"after", 0.80}}},
+                               {"confinement_xz", {{"before", 0.78}, {"after", 0.78}}}};
   writeJsonAtomically(f.dir / "case-0000" / "summary.json", confirmed);
   // case-0005: a confirmation under way after a steady piece.
   writeJsonAtomically(f.dir / "case-0005" / "summary-1.json", readJson(f.dir / "case-0000" / "summary-1.json"));
