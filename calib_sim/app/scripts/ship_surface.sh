@@ -14,11 +14,15 @@
 #   --exclude-unsteady-after N and --exclude-diverged are passed to step 1: cases still unsteady
 #   after N pieces (the sweep's --max-pieces), and cases that diverged past retrying, are left out
 #   of the table and named in the surface.
+#   --allow-incomplete ships a labelled preview of an unfinished sweep instead of refusing: the
+#   surface is named <sweep>-INCOMPLETE-PREVIEW and its description says how many cases are
+#   missing or not steady (those stay out of the table); its figures are drawn with the prefix
+#   "sweep-preview". It is what the daemon uses by default until the sweep finishes (session 14).
 # Then run the re-simulation test against it:  ctest --preset validation -R Resimulation
-# Usage: calib_sim/app/scripts/ship_surface.sh SWEEP_DIR [--out FILE] [--build DIR] [--figures-dir DIR | --no-figures] [--no-correction] [--exclude-unsteady-after N] [--exclude-diverged] [--exclude-diverged]
+# Usage: calib_sim/app/scripts/ship_surface.sh SWEEP_DIR [--out FILE] [--build DIR] [--figures-dir DIR | --no-figures] [--no-correction] [--exclude-unsteady-after N] [--exclude-diverged] [--allow-incomplete]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
-sweep="" out="$root/data/surfaces/default.h5" build="$root/build/release" figures=1 figures_dir="$root/docs/images" correction=1
+sweep="" out="$root/data/surfaces/default.h5" build="$root/build/release" figures=1 figures_dir="$root/docs/images" correction=1 prefix="sweep"
 surface_options=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -29,11 +33,12 @@ while [[ $# -gt 0 ]]; do
     --figures-dir) figures_dir="$2"; shift 2 ;;
     --exclude-unsteady-after) surface_options+=(--exclude-unsteady-after "$2"); shift 2 ;;
     --exclude-diverged) surface_options+=(--exclude-diverged); shift ;;
+    --allow-incomplete) surface_options+=(--allow-incomplete); prefix="sweep-preview"; shift ;;
     -*) echo "ship_surface.sh: unknown option '$1'" >&2; exit 2 ;;
     *) sweep="$1"; shift ;;
   esac
 done
-[[ -n "$sweep" ]] || { echo "usage: ship_surface.sh SWEEP_DIR [--out FILE] [--build DIR] [--figures-dir DIR | --no-figures] [--no-correction] [--exclude-unsteady-after N]" >&2; exit 2; }
+[[ -n "$sweep" ]] || { echo "usage: ship_surface.sh SWEEP_DIR [--out FILE] [--build DIR] [--figures-dir DIR | --no-figures] [--no-correction] [--exclude-unsteady-after N] [--exclude-diverged] [--allow-incomplete]" >&2; exit 2; }
 sim="$build/calib_sim/app/parachute-sim" tool="$build/tools/surface/parachute-surface"
 bench="$build/tools/accuracy/parachute-bench-accuracy"
 needed=("$sim" "$tool")
@@ -59,6 +64,6 @@ fi
 if [[ $figures == 1 ]]; then
   "$tool" grid "$out" --out "$tmp.grid.csv"
   /usr/bin/python3 "$root/calib_sim/app/scripts/plot_sweep.py" "$sweep" --grid "$tmp.grid.csv" \
-    --out-dir "$figures_dir" --prefix sweep
+    --out-dir "$figures_dir" --prefix "$prefix"
 fi
 echo "shipped: $out   (next: ctest --preset validation -R Resimulation)"

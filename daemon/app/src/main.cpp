@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -130,6 +131,16 @@ int runDaemon(daemon::DaemonConfig cfg) {  // by value: the shape correction is 
     surf.emplace(surface::CalibrationSurface::load(choice.file));
   std::fprintf(stderr, "parachuted: surface: %s, checksum %s\n", choice.description.c_str(),
                surf->checksum().c_str());
+  const auto& nodes = surf->nodes();
+  const auto steady_nodes = std::count_if(nodes.begin(), nodes.end(), [](const surface::SurfaceNode& n) { return n.steady; });
+  std::fprintf(stderr, "parachuted: surface: '%s', %ld of %zu nodes steady\n", surf->provenance().name.c_str(),
+               static_cast<long>(steady_nodes), nodes.size());
+  // parachute-sim surface --allow-incomplete records "complete": false (SurfaceBuilder.hpp).
+  const auto surface_parameters = nlohmann::json::parse(surf->provenance().parameters_json, nullptr, false);
+  if (surface_parameters.is_object() && !surface_parameters.value("complete", true))
+    std::fprintf(stderr,
+                 "parachuted: warning: surface: a preview of an unfinished sweep: cells are measured only where its "
+                 "steady nodes reach, and their mu_s may change when the sweep is finished\n");
   for (const auto& w : surf->warnings()) std::fprintf(stderr, "parachuted: warning: surface: %s\n", w.c_str());
 
   // Camera.
