@@ -285,6 +285,10 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
   std::vector<double> xu(n), yu(n), zu(n);
   FoldDetector folds(solver.mesh().triangles);
   int max_sharp = 0;
+  // Where the rear rim folds onto itself the sheets may come closer than the kernel's reach
+  // (4 lattice units for the 4-point kernel); nearer than that is what the record says.
+  SelfApproach self_approach(solver.mesh().triangles, n, kSelfGapSearchLu);
+  double min_self_gap_lu = kSelfGapSearchLu;
 
   TimeSeries ts;
   ts.addColumn("step", "1");
@@ -302,6 +306,7 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
   ts.addColumn("travel", "um");                   // distance the centroid has moved along x since rest
   ts.addColumn("taylor_deformation_xz", "1");     // Ta of the (x, z) projection, the quarter-turned view
   ts.addColumn("confinement_xz", "1");
+  ts.addColumn("self_gap", "um");                 // closest approach of mesh-distant nodes, capped (summary.json)
   const auto saveSeries = [&] {
     ts.save(out / "timeseries.h5", {{"case", c.name}, {"kind", toString(c.kind)}, {"parameters", toJson(c).dump()}});
   };
@@ -345,6 +350,9 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
     const auto X = solver.nodeX();
     const auto Y = solver.nodeY();
     const auto Z = solver.nodeZ();
+    const SelfGap gap = self_approach.measure(X.data(), Y.data(), Z.data());
+    const double self_gap_lu = gap.found ? gap.distance : kSelfGapSearchLu;
+    min_self_gap_lu = std::min(min_self_gap_lu, self_gap_lu);
     for (std::size_t i = 0; i < n; ++i) {
       xu[i] = X[i] * dx_um;
       yu[i] = Y[i] * dx_um;
@@ -367,7 +375,7 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
                shape.taylor_deformation, shape.confinement, h.volume_drift,
                std::isfinite(detector.residual()) ? detector.residual() : -1.0, shape.length,
                static_cast<double>(mq.sharp_edges), control.force / body_force, h.area_drift, travel_lu * dx_um,
-               side.taylor_deformation, side.confinement});
+               side.taylor_deformation, side.confinement, self_gap_lu * dx_um});
     if (c.run.snapshot_every_steps > 0 && step % c.run.snapshot_every_steps < interval) snapshot(out, solver, dx_um, o);
     if (c.run.restore_volume != 0) {
       const double v_before = solver.volume();
@@ -456,6 +464,9 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
     summary["sharp_edges"] = mq.sharp_edges;
     summary["max_sharp_edges"] = max_sharp;
     summary["max_dihedral_deg"] = mq.max_dihedral_deg;
+    const SelfGap gap = self_approach.measure(solver.nodeX().data(), solver.nodeY().data(), solver.nodeZ().data());
+    summary["self_gap"] = selfGapRecord(gap, kSelfGapSearchLu, dx_um);
+    summary["min_self_gap_lu"] = min_self_gap_lu;
   }
   const auto cen = solver.centroid();
   summary["centroid_offset_over_h"] = {(cen[1] - 0.5 * (s.ny - 1)) / s.channel_size_lu,

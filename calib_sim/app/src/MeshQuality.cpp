@@ -5,7 +5,11 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <stdexcept>
+#include <string>
 #include <utility>
+
+#include <nlohmann/json.hpp>
 
 namespace parachute::simapp {
 
@@ -90,6 +94,114 @@ std::string describeWallCrossing(std::span<const double> x, std::span<const doub
                 "(x, y, z) = (%.2f, %.2f, %.2f)",
                 count, worst, worst_depth, x[worst], y[worst], z[worst]);
   return buf;
+}
+
+
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+constexpr std::size_t kBuckets = 4096;  // spatial hash size; collisions only add candidates
+std::size_t bucketOf(long i, long j, long k) noexcept {
+  const auto h = static_cast<unsigned long>(i) * 73856093UL ^ static_cast<unsigned long>(j) * 19349663UL ^
+                 static_cast<unsigned long>(k) * 83492791UL;
+  return h % kBuckets;
+}
+}  // namespace
+
+SelfApproach::SelfApproach(const std::vector<std::array<int, 3>>& triangles, std::size_t node_count,
+                           double search_radius, int exclusion_rings)
+    : radius_(search_radius), bucket_start_(kBuckets + 1, 0), bucket_nodes_(node_count), bucket_of_(node_count) {
+  if (!(search_radius > 0.0)) throw std::invalid_argument("SelfApproach: search radius must be positive");
+  if (exclusion_rings < 1) throw std::invalid_argument("SelfApproach: exclusion_rings must be >= 1");
+  std::vector<std::vector<int>> adjacent(node_count);
+  for (const auto& t : triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const auto a = static_cast<std::size_t>(t[static_cast<std::size_t>(k)]);
+      if (a >= node_count) throw std::invalid_argument("SelfApproach: a triangle names node " + std::to_string(a));
+      adjacent[a].push_back(t[static_cast<std::size_t>((k + 1) % 3)]);
+      adjacent[a].push_back(t[static_cast<std::size_t>((k + 2) % 3)]);
+    }
+  }
+  // Breadth-first rings around each node.
+  near_start_.reserve(node_count + 1);
+  near_start_.push_back(0);
+  std::vector<int> seen, front, next;
+  for (std::size_t s = 0; s < node_count; ++s) {
+    seen.assign(1, static_cast<int>(s));
+    front = seen;
+    for (int ring = 0; ring < exclusion_rings; ++ring) {
+      next.clear();
+      for (int v : front) {
+        for (int w : adjacent[static_cast<std::size_t>(v)]) {
+          if (std::find(seen.begin(), seen.end(), w) == seen.end()) {
+            seen.push_back(w);
+            next.push_back(w);
+          }
+        }
+      }
+      front.swap(next);
+    }
+    std::sort(seen.begin(), seen.end());
+    near_.insert(near_.end(), seen.begin(), seen.end());
+    near_start_.push_back(static_cast<int>(near_.size()));
+  }
+}
+
+bool SelfApproach::excluded(int a, int b) const noexcept {
+  const auto first = near_.begin() + near_start_[static_cast<std::size_t>(a)];
+  const auto last = near_.begin() + near_start_[static_cast<std::size_t>(a) + 1];
+  return std::binary_search(first, last, b);
+}
+
+SelfGap SelfApproach::measure(const double* x, const double* y, const double* z) {
+  const std::size_t n = bucket_of_.size();
+  const auto cell = [&](double v) { return static_cast<long>(std::floor(v / radius_)); };
+  // Counting sort of the nodes by bucket.
+  std::fill(bucket_start_.begin(), bucket_start_.end(), 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    bucket_of_[i] = static_cast<int>(bucketOf(cell(x[i]), cell(y[i]), cell(z[i])));
+    ++bucket_start_[static_cast<std::size_t>(bucket_of_[i]) + 1];
+  }
+  for (std::size_t b = 0; b < kBuckets; ++b) bucket_start_[b + 1] += bucket_start_[b];
+  // bucket_nodes_ filled through a running cursor kept in bucket_start_ shifted by one bucket.
+  for (std::size_t i = 0; i < n; ++i) {
+    bucket_nodes_[static_cast<std::size_t>(bucket_start_[static_cast<std::size_t>(bucket_of_[i])]++)] = static_cast<int>(i);
+  }
+  for (std::size_t b = kBuckets; b > 0; --b) bucket_start_[b] = bucket_start_[b - 1];
+  bucket_start_[0] = 0;
+
+  SelfGap gap;
+  double best2 = radius_ * radius_;
+  for (std::size_t i = 0; i < n; ++i) {
+    const long ci = cell(x[i]), cj = cell(y[i]), ck = cell(z[i]);
+    for (long di = -1; di <= 1; ++di) {
+      for (long dj = -1; dj <= 1; ++dj) {
+        for (long dk = -1; dk <= 1; ++dk) {
+          const std::size_t b = bucketOf(ci + di, cj + dj, ck + dk);
+          for (int m = bucket_start_[b]; m < bucket_start_[b + 1]; ++m) {
+            const int j = bucket_nodes_[static_cast<std::size_t>(m)];
+            if (j <= static_cast<int>(i)) continue;  // each pair once (and hash collisions twice at most)
+            const double ex = x[j] - x[i], ey = y[j] - y[i], ez = z[j] - z[i];
+            const double d2 = ex * ex + ey * ey + ez * ez;
+            if (d2 < best2 && !excluded(static_cast<int>(i), j)) {
+              best2 = d2;
+              gap = {true, std::sqrt(d2), static_cast<int>(i), j};
+            }
+          }
+        }
+      }
+    }
+  }
+  return gap;
+}
+
+nlohmann::json selfGapRecord(const SelfGap& gap, double search_radius_lu, double dx_um) {
+  const double d = gap.found ? gap.distance : search_radius_lu;
+  return {{"lattice_units", d},
+          {"um", d * dx_um},
+          {"capped", !gap.found},
+          {"nodes", gap.found ? nlohmann::json::array({gap.node_a, gap.node_b}) : nlohmann::json()},
+          {"searched_to_lattice_units", search_radius_lu}};
 }
 
 }  // namespace parachute::simapp

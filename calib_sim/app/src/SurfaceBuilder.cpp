@@ -4,6 +4,8 @@
 
 #include <parachute/Version.hpp>
 #include <parachute/simapp/CaseRunner.hpp>
+#include <parachute/simapp/MeshQuality.hpp>
+#include <parachute/simapp/RotatedViews.hpp>
 #include <parachute/simapp/RunOutput.hpp>
 
 #include <cmath>
@@ -17,7 +19,6 @@ namespace parachute::simapp {
 namespace {
 
 namespace fs = std::filesystem;
-
 
 std::string listOf(const std::vector<std::string>& v) {
   std::string out;
@@ -173,6 +174,18 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, const SurfaceBuild
     if (s.contains("confirmation")) record["confirmation"] = s["confirmation"];
     if (s.contains("retried_after_divergence")) record["retried_after_divergence"] = s["retried_after_divergence"];
     record["restarts"] = s.value("resumed", nlohmann::json::array()).size();
+    // How close the final shape comes to itself (lattice units, capped at the search radius):
+    // below ~1 the rear rim has folded onto itself closer than the kernel resolves.
+    if (s.contains("self_gap") && s["self_gap"].is_object()) {
+      record["self_gap_lu"] = s["self_gap"].value("lattice_units", nan);
+    } else if (fs::exists(dir / folder / "final_shape.json") && fs::exists(dir / folder / "case.toml")) {
+      try {
+        const SelfGap gap = selfGapOfCase(dir / folder);
+        record["self_gap_lu"] = gap.found ? gap.distance : kSelfGapSearchLu;
+      } catch (const CaseError&) {
+        // a shape that does not match its case file: not recorded
+      }
+    }
     node_records.push_back(record);
   }
   if (report) {

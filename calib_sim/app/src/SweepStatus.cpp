@@ -3,6 +3,8 @@
 
 #include <parachute/simapp/CaseConfig.hpp>
 #include <parachute/simapp/CaseRunner.hpp>
+#include <parachute/simapp/MeshQuality.hpp>
+#include <parachute/simapp/RotatedViews.hpp>
 #include <parachute/simapp/RunOutput.hpp>
 #include <parachute/simapp/SurfaceBuilder.hpp>
 
@@ -72,7 +74,8 @@ SweepProgress readSweepProgress(const fs::path& dir) {
     p.folder = c.value("folder", std::string());
     p.capillary_number = numberOr(c, "capillary_number", nan);
     p.size_confinement = numberOr(c, "size_confinement", nan);
-    p.taylor_deformation = p.confinement = p.velocity_ratio = p.residual = p.confirmation_ta_change = nan;
+    p.taylor_deformation = p.confinement = p.velocity_ratio = p.residual = p.confirmation_ta_change =
+        p.self_gap_lu = nan;
     const fs::path case_dir = dir / p.folder;
     p.pieces = earlierPieces(case_dir);
     double earlier_transits = 0.0;
@@ -121,6 +124,20 @@ SweepProgress readSweepProgress(const fs::path& dir) {
       p.velocity_ratio = numberOr(record, "velocity_ratio", nan);
       p.residual = numberOr(record, "residual", nan);
     }
+    if (p.state == CaseState::steady || p.state == CaseState::unsteady) {
+      if (record.contains("self_gap") && record["self_gap"].is_object()) {
+        p.self_gap_lu = numberOr(record["self_gap"], "lattice_units", nan);
+        p.self_gap_capped = record["self_gap"].value("capped", false);
+      } else if (fs::exists(case_dir / "final_shape.json") && fs::exists(case_dir / "case.toml")) {
+        try {
+          const SelfGap gap = selfGapOfCase(case_dir);
+          p.self_gap_lu = gap.found ? gap.distance : kSelfGapSearchLu;
+          p.self_gap_capped = !gap.found;
+        } catch (const CaseError&) {
+          // a shape that does not match its case file: the column stays empty
+        }
+      }
+    }
     out.cases.push_back(p);
   }
   return out;
@@ -129,9 +146,9 @@ SweepProgress readSweepProgress(const fs::path& dir) {
 std::vector<std::string> describeSweepProgress(const SweepProgress& s) {
   std::vector<std::string> lines;
   char buf[512];
-  std::snprintf(buf, sizeof buf, "%-10s %8s %6s  %-12s %6s %8s %7s %7s %9s %9s  %-9s %-10s %s", "case", "Ca", "size",
-                "state", "pieces", "transits", "Ta", "eps", "U_cell/U", "residual", "confirm", "stopped by",
-                "progress written");
+  std::snprintf(buf, sizeof buf, "%-10s %8s %6s  %-12s %6s %8s %7s %7s %9s %9s %8s  %-9s %-10s %s", "case", "Ca",
+                "size", "state", "pieces", "transits", "Ta", "eps", "U_cell/U", "residual", "self gap", "confirm",
+                "stopped by", "progress written");
   lines.emplace_back(buf);
   auto num = [](double v, const char* f) {
     char b[32];
@@ -154,11 +171,13 @@ std::vector<std::string> describeSweepProgress(const SweepProgress& s) {
                                 : std::isfinite(c.confirmation_ta_change)
                                     ? "Ta " + num(100.0 * c.confirmation_ta_change, "%+.2f") + "%"
                                     : "";
-    std::snprintf(buf, sizeof buf, "%-10s %8.4g %6.3g  %-12s %6s %8s %7s %7s %9s %9s  %-9s %-10s %s", c.folder.c_str(),
-                  c.capillary_number, c.size_confinement, toString(c.state),
+    const std::string self_gap = num(c.self_gap_lu, c.self_gap_capped ? ">%.0f" : "%.2f");
+    std::snprintf(buf, sizeof buf, "%-10s %8.4g %6.3g  %-12s %6s %8s %7s %7s %9s %9s %8s  %-9s %-10s %s",
+                  c.folder.c_str(), c.capillary_number, c.size_confinement, toString(c.state),
                   started ? std::to_string(c.pieces).c_str() : "-", started ? num(c.transits, "%.1f").c_str() : "-",
                   num(c.taylor_deformation, "%.4f").c_str(), num(c.confinement, "%.4f").c_str(),
-                  num(c.velocity_ratio, "%.4f").c_str(), num(c.residual, "%.1e").c_str(), confirm.c_str(),
+                  num(c.velocity_ratio, "%.4f").c_str(), num(c.residual, "%.1e").c_str(), self_gap.c_str(),
+                  confirm.c_str(),
                   stoppedBy(c.stop_reason).c_str(), c.written_utc.c_str());
     lines.emplace_back(buf);
   }

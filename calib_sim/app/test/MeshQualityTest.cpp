@@ -4,6 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
 namespace parachute::simapp {
 namespace {
 
@@ -42,6 +47,85 @@ TEST(MeshQuality, NodeMovedAcrossItsRingInvertsTriangles) {
   FoldDetector d(m.triangles);
   const MeshQuality q = d.check(m.x.data(), m.y.data(), m.z.data());
   EXPECT_GT(q.inverted_triangles, 0) << "sharp edges " << q.sharp_edges << ", max angle " << q.max_dihedral_deg;
+}
+
+// The closest approach of mesh-distant nodes by brute force, for comparison.
+SelfGap bruteForceSelfGap(const membrane::TriangleMesh& m, int rings) {
+  const std::size_t n = m.nodeCount();
+  std::vector<std::vector<int>> adjacent(n);
+  for (const auto& t : m.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      adjacent[static_cast<std::size_t>(t[static_cast<std::size_t>(k)])].push_back(t[static_cast<std::size_t>((k + 1) % 3)]);
+    }
+  }
+  SelfGap best;
+  best.distance = 1e300;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<int> ring(n, -1);
+    ring[i] = 0;
+    std::vector<int> front{static_cast<int>(i)};
+    for (int r = 1; r <= rings; ++r) {
+      std::vector<int> next;
+      for (int v : front) {
+        for (int w : adjacent[static_cast<std::size_t>(v)]) {
+          if (ring[static_cast<std::size_t>(w)] < 0) {
+            ring[static_cast<std::size_t>(w)] = r;
+            next.push_back(w);
+          }
+        }
+      }
+      front = next;
+    }
+    for (std::size_t j = i + 1; j < n; ++j) {
+      if (ring[j] >= 0) continue;
+      const double d = std::hypot(m.x[j] - m.x[i], m.y[j] - m.y[i], m.z[j] - m.z[i]);
+      if (d < best.distance) best = {true, d, static_cast<int>(i), static_cast<int>(j)};
+    }
+  }
+  return best;
+}
+
+TEST(SelfApproach, SquashedSphereFindsTheTwoFacesAsCloseAsBruteForce) {
+  // A sphere of radius 5 squashed to half-thickness 0.3 at the pole: its two faces come within
+  // 0.6 of each other, while neighbours along the surface are more than three edges away.
+  auto m = membrane::makeIcosphere(8, 5.0);
+  for (double& z : m.z) z *= 0.06;
+  const SelfGap expected = bruteForceSelfGap(m, 3);
+  ASSERT_TRUE(expected.found);
+  ASSERT_LT(expected.distance, 1.0);
+  SelfApproach approach(m.triangles, m.nodeCount(), 2.0);
+  const SelfGap gap = approach.measure(m.x.data(), m.y.data(), m.z.data());
+  ASSERT_TRUE(gap.found);
+  EXPECT_DOUBLE_EQ(gap.distance, expected.distance);
+  // Moving it far off the origin, into negative and large coordinates, changes nothing.
+  for (double& x : m.x) x -= 1234.5;
+  for (double& y : m.y) y += 987.25;
+  EXPECT_NEAR(approach.measure(m.x.data(), m.y.data(), m.z.data()).distance, expected.distance, 1e-9);
+}
+
+TEST(SelfApproach, ARoundSphereHasNoMeshDistantPairWithinTheRadiusAndNeighboursDoNotCount) {
+  const auto m = membrane::makeIcosphere(8, 5.0);  // edges ~0.6: neighbours are closer than 1
+  SelfApproach approach(m.triangles, m.nodeCount(), 1.0);
+  EXPECT_FALSE(approach.measure(m.x.data(), m.y.data(), m.z.data()).found);
+  // With a radius of the sphere's diameter every node has mesh-distant partners; the closest
+  // such pair is that of brute force.
+  SelfApproach wide(m.triangles, m.nodeCount(), 10.5);
+  const SelfGap gap = wide.measure(m.x.data(), m.y.data(), m.z.data());
+  ASSERT_TRUE(gap.found);
+  EXPECT_DOUBLE_EQ(gap.distance, bruteForceSelfGap(m, 3).distance);
+  EXPECT_GT(gap.distance, 1.0);
+}
+
+TEST(SelfApproach, TheRecordSaysWhenTheGapIsOnlyTheSearchRadius) {
+  const nlohmann::json none = selfGapRecord(SelfGap{}, 4.0, 0.25);
+  EXPECT_TRUE(none.at("capped").get<bool>());
+  EXPECT_DOUBLE_EQ(none.at("lattice_units").get<double>(), 4.0);
+  EXPECT_DOUBLE_EQ(none.at("um").get<double>(), 1.0);
+  EXPECT_TRUE(none.at("nodes").is_null());
+  const nlohmann::json some = selfGapRecord(SelfGap{true, 0.5, 3, 7}, 4.0, 0.25);
+  EXPECT_FALSE(some.at("capped").get<bool>());
+  EXPECT_DOUBLE_EQ(some.at("um").get<double>(), 0.125);
+  EXPECT_EQ(some.at("nodes"), nlohmann::json::array({3, 7}));
 }
 
 TEST(WallCrossing, NamesTheNodeFurthestBeyondAWallAndCountsThemAll) {

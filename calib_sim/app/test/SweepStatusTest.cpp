@@ -128,6 +128,40 @@ TEST(SweepStatus, AnExtensionBeforeItsFirstProgressShapeIsInProgressNotNotStarte
   EXPECT_EQ(p.count(CaseState::not_started), 0);
 }
 
+TEST(SweepStatus, ShowsHowCloseAFinishedShapeComesToItself) {
+  SweepFolder f;
+  auto steady = readJson(f.dir / "case-0000" / "summary.json");
+  steady["self_gap"] = {{"lattice_units", 0.125}, {"um", 0.03}, {"capped", false}, {"nodes", {1, 2}}};
+  writeJsonAtomically(f.dir / "case-0000" / "summary.json", steady);
+  auto unsteady = readJson(f.dir / "case-0001" / "summary.json");
+  unsteady["self_gap"] = {{"lattice_units", 4.0}, {"um", 1.0}, {"capped", true}, {"nodes", nullptr}};
+  writeJsonAtomically(f.dir / "case-0001" / "summary.json", unsteady);
+  const SweepProgress p = readSweepProgress(f.dir);
+  EXPECT_DOUBLE_EQ(p.cases[0].self_gap_lu, 0.125);
+  EXPECT_FALSE(p.cases[0].self_gap_capped);
+  EXPECT_TRUE(p.cases[1].self_gap_capped);
+  EXPECT_TRUE(std::isnan(p.cases[2].self_gap_lu));  // diverged
+  EXPECT_TRUE(std::isnan(p.cases[4].self_gap_lu));  // in progress
+  const auto lines = describeSweepProgress(p);
+  EXPECT_NE(lines[0].find("self gap"), std::string::npos) << lines[0];
+  EXPECT_NE(lines[1].find(" 0.12 "), std::string::npos) << lines[1];
+  EXPECT_NE(lines[2].find(" >4 "), std::string::npos) << lines[2];
+}
+
+TEST(SweepStatus, MeasuresTheSelfGapOfACaseFinishedBeforeItWasRecorded) {
+  // A committed steady case of the shipped sweep has case.toml and final_shape.json but no
+  // "self_gap" in its summary: status measures it from those two files.
+  const fs::path committed = fs::path(PARACHUTE_SWEEPS_DIR) / "default" / "case-0020";
+  if (!fs::exists(committed / "final_shape.json")) GTEST_SKIP() << "no " << committed;
+  SweepFolder f;
+  fs::copy_file(committed / "case.toml", f.dir / "case-0000" / "case.toml");
+  fs::copy_file(committed / "final_shape.json", f.dir / "case-0000" / "final_shape.json");
+  const SweepProgress p = readSweepProgress(f.dir);
+  EXPECT_TRUE(std::isfinite(p.cases[0].self_gap_lu));
+  EXPECT_GT(p.cases[0].self_gap_lu, 0.0);
+  EXPECT_TRUE(std::isnan(p.cases[1].self_gap_lu));  // no shape to measure
+}
+
 TEST(SweepStatus, AFolderWithoutSweepJsonIsAnErrorNamingIt) {
   const fs::path empty = fs::temp_directory_path() / ("parachute_no_sweep_" + std::to_string(::getpid()));
   fs::create_directories(empty);

@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <parachute/simapp/CaseRunner.hpp>
+#include <parachute/simapp/MeshQuality.hpp>
+#include <parachute/simapp/RotatedViews.hpp>
 #include <parachute/simapp/RunOutput.hpp>
 #include <parachute/simapp/Sweep.hpp>
 
@@ -51,6 +53,15 @@ TEST(RunCase, WritesASummaryWithTheObservablesAndTheTimeSeries) {
                                               j["steps"].get<double>() * j["setup"]["lattice"]["dt_s"].get<double>());
   EXPECT_NEAR(j["cell_capillary_number"].get<double>(),
               j["capillary_number"].get<double>() * j["velocity_ratio"].get<double>(), 1e-12);
+  // How close the final membrane comes to itself: what status measures from the final shape,
+  // and no less than the closest approach over the run.
+  ASSERT_TRUE(j.contains("self_gap"));
+  const double gap = j["self_gap"]["lattice_units"].get<double>();
+  EXPECT_GT(gap, 0.0);
+  EXPECT_LE(gap, kSelfGapSearchLu);
+  EXPECT_LE(j["min_self_gap_lu"].get<double>(), gap);
+  const SelfGap measured = selfGapOfCase(d);
+  EXPECT_NEAR(measured.found ? measured.distance : kSelfGapSearchLu, gap, 1e-6);
   // A cell in Poiseuille flow moves faster than the mean flow.
   EXPECT_GT(j["velocity_ratio"].get<double>(), 1.0);
   EXPECT_LT(j["velocity_ratio"].get<double>(), 2.1);

@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 namespace parachute::simapp {
 
 struct MeshQuality {
@@ -44,6 +46,44 @@ class FoldDetector {
   std::vector<int> link_sharp_;
   double cos_fold_;
 };
+
+/// How close the membrane comes to itself: the smallest distance between two nodes more than
+/// `exclusion_rings` edges apart on the mesh (neighbours along the surface do not count), and
+/// the pair. The simulator has no membrane-membrane contact force; where the parachute's rear rim
+/// folds back onto itself at high Ca the two sheets can come closer than the IB kernel's reach,
+/// move with nearly the same interpolated velocity, and the fold is then not resolved
+/// (simulator-log.md, session 14). Only pairs closer than `search_radius` are looked for (a
+/// spatial hash of cells of that size, so the cost is linear in the node count); `found` is
+/// false when there is none. Units are the caller's (lattice units in the runner).
+///
+/// Thread safety: one object per mesh; measure() reuses its scratch (no allocation).
+struct SelfGap {
+  bool found = false;  ///< a mesh-distant pair closer than the search radius exists
+  double distance = 0.0;
+  int node_a = -1, node_b = -1;
+};
+
+class SelfApproach {
+ public:
+  SelfApproach(const std::vector<std::array<int, 3>>& triangles, std::size_t node_count, double search_radius,
+               int exclusion_rings = 3);
+  SelfGap measure(const double* x, const double* y, const double* z);
+  double searchRadius() const noexcept { return radius_; }
+
+ private:
+  bool excluded(int a, int b) const noexcept;
+  double radius_;
+  std::vector<int> near_start_, near_;  ///< CSR: the nodes within the exclusion rings, sorted
+  std::vector<int> bucket_start_, bucket_nodes_, bucket_of_;
+};
+
+/// The search radius of the runner's SelfApproach, in lattice units: the 4-point kernel's reach
+/// (two lattice spacings either side), so any pair it reports shares fluid nodes.
+inline constexpr double kSelfGapSearchLu = 4.0;
+
+/// summary.json's "self_gap": {"lattice_units": the distance, or the search radius where no
+/// pair is closer ("capped": true), "um", "nodes": [a, b] or null, "searched_to_lattice_units"}.
+nlohmann::json selfGapRecord(const SelfGap& gap, double search_radius_lu, double dx_um);
 
 /// The duct's walls lie half-way between the last fluid node and the first solid one: at -0.5
 /// and n - 0.5 in lattice units, in z always and in y when `walls_y`. Empty when every node is

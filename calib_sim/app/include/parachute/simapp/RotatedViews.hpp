@@ -17,6 +17,7 @@
 // Units: positions and pixel size in one length unit (the meter's). Thread safety: plain
 // functions; the meter is the caller's (one per thread).
 
+#include <parachute/simapp/MeshQuality.hpp>
 #include <parachute/simapp/Silhouette.hpp>
 
 #include <cstddef>
@@ -40,5 +41,11 @@ RotatedViews rotatedViews(SilhouetteMeter& meter, const double* x, const double*
 /// sub-pixel offsets and seed, as the run used them) and final_shape.json, in um about the
 /// duct's axis. Throws CaseError naming the file when either is missing or they do not match.
 RotatedViews rotatedViewsOfCase(const std::filesystem::path& case_dir, int n_angles);
+
+/// How close the final shape of a finished rbc_duct case folder comes to itself (SelfApproach,
+/// lattice units, search radius kSelfGapSearchLu), from the same two files: what summary.json's
+/// "self_gap" records for runs since session 14, for the cases that finished before. Throws as
+/// rotatedViewsOfCase.
+SelfGap selfGapOfCase(const std::filesystem::path& case_dir);
 
 }  // namespace parachute::simapp

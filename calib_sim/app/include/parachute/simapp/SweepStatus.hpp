@@ -14,7 +14,10 @@
 //                its first progress shape (or was stopped before: the next run puts it back),
 //   not started  neither.
 // Ta and eps are the surface's node values (nodeShapeOf: the mean of the two views). A steady
-// case that was run on by `sweep --confirm` shows how far its Ta moved ("confirm" column).
+// case that was run on by `sweep --confirm` shows how far its Ta moved ("confirm" column). The
+// "self gap" column is how close the final shape's membrane comes to itself, in lattice units:
+// below ~1 the rear rim has folded onto itself closer than the IB kernel resolves
+// (simulator-log.md, session 14).
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -46,6 +49,12 @@ struct CaseProgress {
   /// from the steady piece to it; NaN otherwise.
   bool confirming = false;
   double confirmation_ta_change = 0;
+  /// Steady or unsteady: how close the final shape comes to itself, in lattice units
+  /// (summary.json's "self_gap", or measured from final_shape.json and case.toml for cases that
+  /// finished before it was recorded; MeshQuality.hpp, SelfApproach); capped at the search
+  /// radius (`self_gap_capped`); NaN where neither file says.
+  double self_gap_lu = 0;
+  bool self_gap_capped = false;
 };
 
 struct SweepProgress {
