@@ -4,7 +4,8 @@
 # background, with the flags that define it, so that no session restarts it differently:
 #   every case from the resting disc (--no-continuation: the re-simulation test starts from rest
 #   too), unsteady cases extended piece after piece (--extend-unsteady, 4 pieces), the steady
-#   nodes at the two lowest Ca run on once (--confirm, session 13), a case that diverged after a
+#   nodes at the two lowest Ca run on once (--confirm, session 13; every case at those two Ca
+#   named since session 14, each confirmed once it is steady), a case that diverged after a
 #   progress shape tried once more from it (--retry-diverged, session 13), 2 MPI ranks x 1 thread.
 # The binary is copied first (to BUILD/sweep-bin/parachute-sim-COMMIT, the commit it was built
 # from), so rebuilding while the sweep runs does not change the program under it. Its output
@@ -21,7 +22,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
 # (the summaries record the case file's path as given).
 cd "$root"
 ranks=2 build="build/release" sweep="calib_sim/cases/sweep.toml" out="calib_sim/sweeps/default"
-confirm="case-0000,case-0001,case-0009,case-0017,case-0032,case-0033,case-0041" foreground=0 print=0
+confirm="case-0000,case-0001,case-0008,case-0009,case-0016,case-0017,case-0024,case-0025,case-0032,case-0033,case-0040,case-0041" foreground=0 print=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --ranks) ranks="$2"; shift 2 ;;

@@ -13,7 +13,7 @@ fail() { echo "failed: $*"; exit 1; }
 cmd=$(bash "$script" --print --build "$build")
 echo "$cmd" | grep -q -- "sweep calib_sim/cases/sweep.toml --no-continuation --extend-unsteady --retry-diverged --out calib_sim/sweeps/default" ||
   fail "the shipped sweep's flags are not in: $cmd"
-echo "$cmd" | grep -q -- "--confirm case-0000,case-0001,case-0009,case-0017,case-0032,case-0033,case-0041" ||
+echo "$cmd" | grep -q -- "--confirm case-0000,case-0001,case-0008,case-0009,case-0016,case-0017,case-0024,case-0025,case-0032,case-0033,case-0040,case-0041" ||
   fail "the confirmation list is not in: $cmd"
 if bash "$script" --ranks 0 --print > "$out/bad.txt" 2>&1; then fail "--ranks 0 accepted"; fi
 grep -q -- "--ranks '0'" "$out/bad.txt" || fail "the refusal does not name --ranks: $(cat "$out/bad.txt")"
