@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <thread>
@@ -68,8 +69,15 @@ void resimulate(std::size_t size_index, std::size_t ca_index) {
   ASSERT_TRUE(s.at("steady").get<bool>());
   // The node's Ta as the surface builder takes it from a summary (the mean of the two views).
   const double ta = nodeShapeOf(s).taylor_deformation;
+  const double velocity_ratio = s.at("velocity_ratio").get<double>();
+  std::printf("%s: Ta %.5f against the surface's %.5f (%+.3f %%), U_cell/U %.5f against %.5f (%+.3f %%), "
+              "%.1f transits, %lld steps, %.0f s\n",
+              record.value("folder", std::string("?")).c_str(), ta, node.taylor_deformation,
+              100.0 * (ta / node.taylor_deformation - 1.0), velocity_ratio, node.velocity_ratio,
+              100.0 * (velocity_ratio / node.velocity_ratio - 1.0), s.value("transits", 0.0),
+              static_cast<long long>(s.value("steps", std::int64_t{0})), s.value("wall_seconds", 0.0));
   EXPECT_NEAR(ta / node.taylor_deformation, 1.0, 0.01);
-  EXPECT_NEAR(s.at("velocity_ratio").get<double>() / node.velocity_ratio, 1.0, 0.01);
+  EXPECT_NEAR(velocity_ratio / node.velocity_ratio, 1.0, 0.01);
   fs::remove_all(out);
 }
 
