@@ -5,7 +5,9 @@
 // checks that the shipped values are reproducible and do not depend on how the sweep got there.
 // The nodes are ones the sweep finished in a single piece (no --extend-unsteady continuation,
 // which one run from rest cannot reproduce within the case's transit limit); the run gets a
-// day of wall time, so that a loaded machine does not end it at the case's piece limit.
+// day of wall time, so that a loaded machine does not end it at the case's piece limit, and 150
+// transits, so that a node that became steady just inside the case's 60 is not failed by the
+// limit rather than by its values.
 #include <parachute/simapp/CaseRunner.hpp>
 #include <parachute/simapp/CaseSetup.hpp>
 #include <parachute/simapp/SurfaceBuilder.hpp>
@@ -47,6 +49,11 @@ void resimulate(std::size_t size_index, std::size_t ca_index) {
   std::snprintf(buf, sizeof buf, "confinement=%.17g", node.size_confinement);
   overrides.emplace_back(buf);
   overrides.emplace_back("run.max_wall_seconds=86400");
+  // Nor the transit limit: when a run becomes steady depends on rounding (threads, commit) as
+  // much as on the physics, and a node the sweep called steady at 57.6 of its 60 transits
+  // (case-0014) was re-simulated on 2 threads to 60.07 transits with a residual of 2.2e-3 and
+  // its Ta and U_cell/U already within 0.8 % and 0.12 % (session 14).
+  overrides.emplace_back("run.max_transits=150");
   const CaseConfig config = loadCase(fs::path(PARACHUTE_CASES_DIR) / "rbc_duct.toml", overrides);
   // The shipped case file must still describe the surface's cases.
   nlohmann::json now = toJson(config);
@@ -57,8 +64,10 @@ void resimulate(std::size_t size_index, std::size_t ca_index) {
   then.erase("capillary_number");
   now.erase("confinement");
   then.erase("confinement");
-  now["run"].erase("max_wall_seconds");  // how long a piece may take, not what it computes
-  then["run"].erase("max_wall_seconds");
+  for (const char* budget : {"max_wall_seconds", "max_transits"}) {  // how long a piece may go, not what it computes
+    now["run"].erase(budget);
+    then["run"].erase(budget);
+  }
   ASSERT_EQ(now, then) << "rbc_duct.toml changed since the surface was built";
   const fs::path out = fs::temp_directory_path() / ("parachute_resim_" + std::to_string(::getpid()) + "_" +
                                                     std::to_string(size_index) + "_" + std::to_string(ca_index));
