@@ -351,7 +351,7 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
     const auto Y = solver.nodeY();
     const auto Z = solver.nodeZ();
     const SelfGap gap = self_approach.measure(X.data(), Y.data(), Z.data());
-    const double self_gap_lu = gap.found ? gap.distance : kSelfGapSearchLu;
+    const double self_gap_lu = gap.cappedDistance();
     min_self_gap_lu = std::min(min_self_gap_lu, self_gap_lu);
     for (std::size_t i = 0; i < n; ++i) {
       xu[i] = X[i] * dx_um;
@@ -465,7 +465,7 @@ nlohmann::json runRbcDuct(const CaseSetup& s, const fs::path& out, const RunOpti
     summary["max_sharp_edges"] = max_sharp;
     summary["max_dihedral_deg"] = mq.max_dihedral_deg;
     const SelfGap gap = self_approach.measure(solver.nodeX().data(), solver.nodeY().data(), solver.nodeZ().data());
-    summary["self_gap"] = selfGapRecord(gap, kSelfGapSearchLu, dx_um);
+    summary["self_gap"] = selfGapRecord(gap, dx_um);
     summary["min_self_gap_lu"] = min_self_gap_lu;
   }
   const auto cen = solver.centroid();

@@ -171,6 +171,7 @@ SelfGap SelfApproach::measure(const double* x, const double* y, const double* z)
   bucket_start_[0] = 0;
 
   SelfGap gap;
+  gap.search_radius = radius_;
   double best2 = radius_ * radius_;
   for (std::size_t i = 0; i < n; ++i) {
     const long ci = cell(x[i]), cj = cell(y[i]), ck = cell(z[i]);
@@ -185,7 +186,7 @@ SelfGap SelfApproach::measure(const double* x, const double* y, const double* z)
             const double d2 = ex * ex + ey * ey + ez * ez;
             if (d2 < best2 && !excluded(static_cast<int>(i), j)) {
               best2 = d2;
-              gap = {true, std::sqrt(d2), static_cast<int>(i), j};
+              gap = {true, std::sqrt(d2), static_cast<int>(i), j, radius_};
             }
           }
         }
@@ -195,13 +196,13 @@ SelfGap SelfApproach::measure(const double* x, const double* y, const double* z)
   return gap;
 }
 
-nlohmann::json selfGapRecord(const SelfGap& gap, double search_radius_lu, double dx_um) {
-  const double d = gap.found ? gap.distance : search_radius_lu;
+nlohmann::json selfGapRecord(const SelfGap& gap, double dx_um) {
+  const double d = gap.cappedDistance();
   return {{"lattice_units", d},
           {"um", d * dx_um},
           {"capped", !gap.found},
           {"nodes", gap.found ? nlohmann::json::array({gap.node_a, gap.node_b}) : nlohmann::json()},
-          {"searched_to_lattice_units", search_radius_lu}};
+          {"searched_to_lattice_units", gap.search_radius}};
 }
 
 }  // namespace parachute::simapp

@@ -92,4 +92,21 @@ SelfGap selfGapOfCase(const std::filesystem::path& case_dir) {
   return approach.measure(f.x_rel.data(), f.y.data(), f.z.data());
 }
 
+std::optional<SelfGapReading> selfGapOfFinishedCase(const nlohmann::json& summary,
+                                                    const std::filesystem::path& case_dir) {
+  if (summary.contains("self_gap") && summary["self_gap"].is_object()) {
+    const nlohmann::json& g = summary["self_gap"];
+    if (!g.contains("lattice_units") || !g["lattice_units"].is_number()) return std::nullopt;
+    return SelfGapReading{g["lattice_units"].get<double>(), g.value("capped", false)};
+  }
+  if (!std::filesystem::exists(case_dir / "final_shape.json") || !std::filesystem::exists(case_dir / "case.toml"))
+    return std::nullopt;
+  try {
+    const SelfGap gap = selfGapOfCase(case_dir);
+    return SelfGapReading{gap.cappedDistance(), !gap.found};
+  } catch (const CaseError&) {
+    return std::nullopt;  // a shape that does not match its case file
+  }
+}
+
 }  // namespace parachute::simapp

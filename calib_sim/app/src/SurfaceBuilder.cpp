@@ -176,16 +176,7 @@ surface::CalibrationSurface buildSurface(const fs::path& dir, const SurfaceBuild
     record["restarts"] = s.value("resumed", nlohmann::json::array()).size();
     // How close the final shape comes to itself (lattice units, capped at the search radius):
     // below ~1 the rear rim has folded onto itself closer than the kernel resolves.
-    if (s.contains("self_gap") && s["self_gap"].is_object()) {
-      record["self_gap_lu"] = s["self_gap"].value("lattice_units", nan);
-    } else if (fs::exists(dir / folder / "final_shape.json") && fs::exists(dir / folder / "case.toml")) {
-      try {
-        const SelfGap gap = selfGapOfCase(dir / folder);
-        record["self_gap_lu"] = gap.found ? gap.distance : kSelfGapSearchLu;
-      } catch (const CaseError&) {
-        // a shape that does not match its case file: not recorded
-      }
-    }
+    if (const auto gap = selfGapOfFinishedCase(s, dir / folder)) record["self_gap_lu"] = gap->lattice_units;
     node_records.push_back(record);
   }
   if (report) {

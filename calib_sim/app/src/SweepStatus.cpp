@@ -125,17 +125,9 @@ SweepProgress readSweepProgress(const fs::path& dir) {
       p.residual = numberOr(record, "residual", nan);
     }
     if (p.state == CaseState::steady || p.state == CaseState::unsteady) {
-      if (record.contains("self_gap") && record["self_gap"].is_object()) {
-        p.self_gap_lu = numberOr(record["self_gap"], "lattice_units", nan);
-        p.self_gap_capped = record["self_gap"].value("capped", false);
-      } else if (fs::exists(case_dir / "final_shape.json") && fs::exists(case_dir / "case.toml")) {
-        try {
-          const SelfGap gap = selfGapOfCase(case_dir);
-          p.self_gap_lu = gap.found ? gap.distance : kSelfGapSearchLu;
-          p.self_gap_capped = !gap.found;
-        } catch (const CaseError&) {
-          // a shape that does not match its case file: the column stays empty
-        }
+      if (const auto gap = selfGapOfFinishedCase(record, case_dir)) {
+        p.self_gap_lu = gap->lattice_units;
+        p.self_gap_capped = gap->capped;
       }
     }
     out.cases.push_back(p);

@@ -117,15 +117,16 @@ TEST(SelfApproach, ARoundSphereHasNoMeshDistantPairWithinTheRadiusAndNeighboursD
 }
 
 TEST(SelfApproach, TheRecordSaysWhenTheGapIsOnlyTheSearchRadius) {
-  const nlohmann::json none = selfGapRecord(SelfGap{}, 4.0, 0.25);
+  const nlohmann::json none = selfGapRecord(SelfGap{false, 0.0, -1, -1, 4.0}, 0.25);
   EXPECT_TRUE(none.at("capped").get<bool>());
   EXPECT_DOUBLE_EQ(none.at("lattice_units").get<double>(), 4.0);
   EXPECT_DOUBLE_EQ(none.at("um").get<double>(), 1.0);
   EXPECT_TRUE(none.at("nodes").is_null());
-  const nlohmann::json some = selfGapRecord(SelfGap{true, 0.5, 3, 7}, 4.0, 0.25);
+  const nlohmann::json some = selfGapRecord(SelfGap{true, 0.5, 3, 7, 4.0}, 0.25);
   EXPECT_FALSE(some.at("capped").get<bool>());
   EXPECT_DOUBLE_EQ(some.at("um").get<double>(), 0.125);
   EXPECT_EQ(some.at("nodes"), nlohmann::json::array({3, 7}));
+  EXPECT_DOUBLE_EQ(some.at("searched_to_lattice_units").get<double>(), 4.0);
 }
 
 TEST(WallCrossing, NamesTheNodeFurthestBeyondAWallAndCountsThemAll) {

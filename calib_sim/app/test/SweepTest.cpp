@@ -61,7 +61,12 @@ TEST(RunCase, WritesASummaryWithTheObservablesAndTheTimeSeries) {
   EXPECT_LE(gap, kSelfGapSearchLu);
   EXPECT_LE(j["min_self_gap_lu"].get<double>(), gap);
   const SelfGap measured = selfGapOfCase(d);
-  EXPECT_NEAR(measured.found ? measured.distance : kSelfGapSearchLu, gap, 1e-6);
+  EXPECT_NEAR(measured.cappedDistance(), gap, 1e-6);
+  EXPECT_DOUBLE_EQ(measured.search_radius, kSelfGapSearchLu);
+  // Status and the surface read the summary's record back where the run wrote one.
+  const auto reading = selfGapOfFinishedCase(j, d);
+  ASSERT_TRUE(reading.has_value());
+  EXPECT_DOUBLE_EQ(reading->lattice_units, gap);
   // A cell in Poiseuille flow moves faster than the mean flow.
   EXPECT_GT(j["velocity_ratio"].get<double>(), 1.0);
   EXPECT_LT(j["velocity_ratio"].get<double>(), 2.1);

@@ -59,8 +59,11 @@ class FoldDetector {
 /// Thread safety: one object per mesh; measure() reuses its scratch (no allocation).
 struct SelfGap {
   bool found = false;  ///< a mesh-distant pair closer than the search radius exists
-  double distance = 0.0;
+  double distance = 0.0;  ///< the closest such pair's distance (meaningful when found)
   int node_a = -1, node_b = -1;
+  double search_radius = 0.0;  ///< how far measure() looked
+  /// The distance, or the search radius when no pair was closer: what the records hold.
+  double cappedDistance() const noexcept { return found ? distance : search_radius; }
 };
 
 class SelfApproach {
@@ -81,9 +84,10 @@ class SelfApproach {
 /// (two lattice spacings either side), so any pair it reports shares fluid nodes.
 inline constexpr double kSelfGapSearchLu = 4.0;
 
-/// summary.json's "self_gap": {"lattice_units": the distance, or the search radius where no
-/// pair is closer ("capped": true), "um", "nodes": [a, b] or null, "searched_to_lattice_units"}.
-nlohmann::json selfGapRecord(const SelfGap& gap, double search_radius_lu, double dx_um);
+/// summary.json's "self_gap" of a gap measured in lattice units: {"lattice_units":
+/// gap.cappedDistance() ("capped": true where no pair is closer than the search radius), "um",
+/// "nodes": [a, b] or null, "searched_to_lattice_units"}.
+nlohmann::json selfGapRecord(const SelfGap& gap, double dx_um);
 
 /// The duct's walls lie half-way between the last fluid node and the first solid one: at -0.5
 /// and n - 0.5 in lattice units, in z always and in y when `walls_y`. Empty when every node is

@@ -22,7 +22,10 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <vector>
+
+#include <nlohmann/json_fwd.hpp>
 
 namespace parachute::simapp {
 
@@ -47,5 +50,16 @@ RotatedViews rotatedViewsOfCase(const std::filesystem::path& case_dir, int n_ang
 /// "self_gap" records for runs since session 14, for the cases that finished before. Throws as
 /// rotatedViewsOfCase.
 SelfGap selfGapOfCase(const std::filesystem::path& case_dir);
+
+/// The self gap of a finished case as status and the surface report it, in lattice units
+/// (capped at kSelfGapSearchLu): the summary's "self_gap" record where the run wrote one, else
+/// measured from the folder's final shape (selfGapOfCase). Empty when neither is there or the
+/// shape does not match its case file. `summary` is the case's summary.json.
+struct SelfGapReading {
+  double lattice_units;
+  bool capped;  ///< no mesh-distant pair within the search radius
+};
+std::optional<SelfGapReading> selfGapOfFinishedCase(const nlohmann::json& summary,
+                                                    const std::filesystem::path& case_dir);
 
 }  // namespace parachute::simapp
