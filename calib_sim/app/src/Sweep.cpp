@@ -230,16 +230,34 @@ bool namedForConfirmation(const SweepCase& c, const SweepOptions& o) {
   return std::find(o.confirm_cases.begin(), o.confirm_cases.end(), c.folder) != o.confirm_cases.end();
 }
 
-// A steady case named in confirm_cases whose steady piece no later piece has run on from yet
-// (no earlier piece was steady), with its final shape.
+// Whether a confirmation record (confirmationRecord) has the x-y Ta, the x-z Ta and U_cell/U
+// of the confirming piece each within `tolerance` of the steady piece's. A view the record
+// lacks (pieces from before it recorded views) does not count against it.
+bool confirmationAgrees(const nlohmann::json& confirmation, double tolerance) {
+  for (const char* key : {"taylor_deformation", "taylor_deformation_xz", "velocity_ratio"}) {
+    if (!confirmation.contains(key)) continue;
+    const double change = confirmation[key].value("relative_change", 0.0);
+    if (!(std::fabs(change) <= tolerance)) return false;
+  }
+  return true;
+}
+
+// A steady case named in confirm_cases, with its final shape, that is not confirmed yet: no
+// earlier piece was steady (its first confirmation), or its steady piece is not a confirmation
+// that agrees with the steady piece before it (SweepOptions::confirm_tolerance) and the piece
+// budget allows one more.
 bool confirmable(const fs::path& dir, const SweepCase& c, const SweepOptions& o) {
   if (!namedForConfirmation(c, o)) return false;
   const nlohmann::json s = readJson(dir / c.folder / "summary.json");
   if (s.value("status", std::string()) != "steady" || !steadyUnderTheDuctCriterion(s)) return false;
-  for (const auto& e : s.value("earlier_runs", nlohmann::json::array())) {
-    if (e.value("status", std::string()) == "steady") return false;
-  }
-  return fs::exists(dir / c.folder / "final_shape.json");
+  if (!fs::exists(dir / c.folder / "final_shape.json")) return false;
+  if (s.contains("confirmation") && confirmationAgrees(s["confirmation"], o.confirm_tolerance)) return false;
+  const auto earlier = s.value("earlier_runs", nlohmann::json::array());
+  const bool earlier_steady = std::any_of(earlier.begin(), earlier.end(), [](const nlohmann::json& e) {
+    return e.value("status", std::string()) == "steady";
+  });
+  if (!earlier_steady) return true;
+  return o.max_pieces <= 0 || earlierPieces(dir / c.folder) + 1 < o.max_pieces;
 }
 
 // A diverged case that retry_diverged takes on again: it left a progress shape, and it has not
@@ -481,6 +499,10 @@ SweepOutcome runSweep(const SweepPlan& plan, const fs::path& dir, const SweepOpt
   }
   if (!o.confirm_cases.empty() && !(o.confirm_transits > 0.0)) {
     throw CaseError("sweep '" + plan.source + "': --confirm-transits " + number(o.confirm_transits) + " is not positive");
+  }
+  if (!o.confirm_cases.empty() && !(o.confirm_tolerance > 0.0 && o.confirm_tolerance < 1.0)) {
+    throw CaseError("sweep '" + plan.source + "': --confirm-tolerance " + number(o.confirm_tolerance) +
+                    " is not a relative change between 0 and 1");
   }
   fs::create_directories(dir);
   const nlohmann::json plan_json = plan.toJson();

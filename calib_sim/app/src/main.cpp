@@ -126,12 +126,18 @@ int main(int argc, char** argv) {
   std::vector<std::string> confirm_cases;
   sweep->add_option("--confirm", confirm_cases,
                     "run these steady cases (folders: case-0032,case-0041) on for one more piece from their own "
-                    "final shape, once, to see that they stay put")
+                    "final shape to see that they stay put; again while a confirmation moves them further than "
+                    "--confirm-tolerance (within --max-pieces)")
       ->delimiter(',');
   double confirm_transits = SweepOptions{}.confirm_transits;
   sweep->add_option("--confirm-transits", confirm_transits,
                     "with --confirm: the transits the piece must travel before it may be called steady again")
       ->check(CLI::PositiveNumber);
+  double confirm_tolerance = SweepOptions{}.confirm_tolerance;
+  sweep->add_option("--confirm-tolerance", confirm_tolerance,
+                    "with --confirm: the relative change of x-y Ta, x-z Ta and U_cell/U within which a confirmation "
+                    "agrees with the steady piece it ran on from (default 0.01)")
+      ->check(CLI::Range(0.0, 1.0));
   bool retry_diverged = false;
   sweep->add_flag("--retry-diverged", retry_diverged,
                   "run a case that diverged once more from its last progress shape (the fluid from rest), once");
@@ -301,6 +307,7 @@ int main(int argc, char** argv) {
           o.max_pieces = max_pieces;
           o.confirm_cases = confirm_cases;
           o.confirm_transits = confirm_transits;
+          o.confirm_tolerance = confirm_tolerance;
           o.retry_diverged = retry_diverged;
           o.refine_resolutions = refine;
           o.progress_every_transits = progress_every;

@@ -306,11 +306,47 @@ TEST(Sweep, ConfirmsANamedSteadyCaseOnceFromItsOwnShapeOverTheConfirmationsOwnTr
               1e-12);
   EXPECT_TRUE(c.contains("velocity_ratio"));
   EXPECT_TRUE(c.contains("taylor_deformation_xz"));
-  // Once only: the tiny piece ended unsteady, and without extend_unsteady nothing more runs;
-  // made steady again, it is not confirmed a second time (an earlier piece was steady).
+  // The tiny piece ended unsteady, and without extend_unsteady nothing more runs.
   EXPECT_EQ(runSweep(t.plan, d, o).ran, 0);
+  // Made steady again within the tolerance of the piece it went on from, it is confirmed: not
+  // run a second time.
+  const auto setChanges = [&](double change) {
+    auto s = readJson(d / "case-0000" / "summary.json");
+    for (const char* key : {"taylor_deformation", "taylor_deformation_xz", "velocity_ratio"})
+      s["confirmation"][key]["relative_change"] = change;
+    writeJsonAtomically(d / "case-0000" / "summary.json", s);
+  };
   pretendSteady(d / "case-0000" / "summary.json");
+  setChanges(0.004);
   EXPECT_EQ(runSweep(t.plan, d, o).ran, 0);
+  // Steady but moved by more (case-0024 of the shipped sweep left a plateau by -27 %): it is
+  // confirmed again from its new steady shape, compared with that one.
+  setChanges(-0.27);
+  o.max_pieces = 3;  // the tiny sweep's 2 are spent
+  const auto moved = readJson(d / "case-0000" / "summary.json");
+  lines.clear();
+  const SweepOutcome again = runSweep(t.plan, d, o);
+  EXPECT_EQ(again.confirmed, 1);
+  ASSERT_TRUE(fs::exists(d / "case-0000" / "summary-2.json"));
+  const auto third = readJson(d / "case-0000" / "summary.json");
+  ASSERT_EQ(third.at("earlier_runs").size(), 2u);
+  EXPECT_EQ(third.at("confirmation").at("steady_piece"), "summary-2.json");
+  EXPECT_DOUBLE_EQ(third["confirmation"]["taylor_deformation"]["before"].get<double>(),
+                   moved.at("taylor_deformation").get<double>());
+  // Steady and moved again, but the piece budget is spent: left as it is.
+  pretendSteady(d / "case-0000" / "summary.json");
+  setChanges(0.05);
+  EXPECT_EQ(runSweep(t.plan, d, o).ran, 0);
+  o.max_pieces = 4;
+  EXPECT_EQ(runSweep(t.plan, d, o).confirmed, 1);
+  // A tolerance that is no relative change is an error naming the option.
+  o.confirm_tolerance = 0.0;
+  try {
+    runSweep(t.plan, d, o);
+    ADD_FAILURE() << "expected a CaseError";
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("--confirm-tolerance 0 is not a relative change"), std::string::npos) << e.what();
+  }
   fs::remove_all(d);
 }
 

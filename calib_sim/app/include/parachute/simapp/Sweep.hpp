@@ -114,8 +114,16 @@ struct SweepOptions {
   /// the steady piece is kept as summary-<k>.json like any earlier piece. A confirmation that
   /// ends unsteady is an unsteady case like any other (extend_unsteady goes on with it). A name
   /// that is not a case of the sweep is a CaseError.
+  ///
+  /// A case is confirmed when a confirmation ends steady with its x-y Ta, x-z Ta and U_cell/U
+  /// each within confirm_tolerance (relative) of the steady piece it ran on from. One that ends
+  /// steady but moved further -- it left a passing state for another one -- is confirmed again,
+  /// as is a named case that becomes steady again after such a history (an earlier piece was
+  /// steady), while it has fewer than max_pieces pieces; the first confirmation of a case is not
+  /// bounded by max_pieces.
   std::vector<std::string> confirm_cases;
   double confirm_transits = 20.0;
+  double confirm_tolerance = 0.01;
   /// A case that diverged after writing a progress shape (with this sweep's parameters) goes on
   /// once more from that shape, with the fluid started again from rest around it: a different
   /// path to the same steady state, which tells a numerical accident from a state the
