@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 using namespace parachute;
 
@@ -84,6 +85,50 @@ TEST(CoupledSolver, CellInADuctMovesFasterThanTheMeanFlowAndSlowerThanTheCentrel
   EXPECT_LT(ratio, 2.0963);
   EXPECT_NEAR(s.centroid()[1], 6.5, 0.05);  // stays on the axis by symmetry
   EXPECT_NEAR(s.centroid()[2], 6.5, 0.05);
+}
+
+TEST(CoupledSolver, TwoThreadsGiveTheBitsOfOneThread) {
+  // A 2562-node cell (above the membrane's parallel threshold) in a duct, viscosity ratio 5,
+  // Skalak with bending, volume and area penalties: 150 coupled steps on one thread and on two
+  // give identical node positions and fluid velocities, so a sweep node can be re-simulated on
+  // any number of threads.
+  const auto run = [](int threads) {
+    lbm::LatticeConfig lc;
+    lc.nx = 32;
+    lc.ny = lc.nz = 18;
+    lc.geometry = lbm::Geometry::duct;
+    lc.tau = 1.2;
+    lc.body_force_x = lbm::ductForceForMeanVelocity(18, 18, 0.01, lc.viscosity());
+    lc.threads = threads;
+    auto mesh = membrane::makeBiconcaveCell(16, 6.0);
+    membrane::rotateMesh(mesh, membrane::Axis::y, 1.5707963267948966);
+    membrane::MembraneParameters p;
+    p.shear_modulus = 2e-3;
+    p.bending_modulus = 2e-4;
+    p.volume_modulus = 0.05;
+    p.global_area_modulus = 0.5;
+    membrane::MembraneModel model(mesh, p);
+    model.setThreads(threads);
+    membrane::translateMesh(mesh, 12.0, 8.5, 8.5);
+    coupling::CouplingConfig cc;
+    cc.viscosity_ratio = 5.0;
+    cc.indicator_interval = 10;
+    coupling::CoupledSolver s(lc, std::move(model), std::move(mesh), cc);
+    s.step(150);
+    EXPECT_TRUE(s.health().ok()) << s.health().describe();
+    const auto x = s.nodeX(), y = s.nodeY(), z = s.nodeZ();
+    std::vector<double> out(x.begin(), x.end());
+    out.insert(out.end(), y.begin(), y.end());
+    out.insert(out.end(), z.begin(), z.end());
+    const double* u = s.fluid().velocityXField();
+    out.insert(out.end(), u, u + s.fluid().fieldSize());
+    return out;
+  };
+  const std::vector<double> one = run(1), two = run(2);
+  ASSERT_EQ(one.size(), two.size());
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < one.size(); ++i) differing += one[i] != two[i];
+  EXPECT_EQ(differing, 0u) << "of " << one.size() << " values";
 }
 
 TEST(CoupledSolver, RejectsANodeOutsideTheDuct) {

@@ -306,6 +306,9 @@ MembraneModel::MembraneModel(const TriangleMesh& reference, MembraneParameters p
   edge_theta_.assign(edge_.size(), 0.0);
   tri_area_.assign(nt, 0.0);
   tri_normal_.assign(nt * 4, 0.0);
+  tri_area_force_.assign(nt * 9, 0.0);
+  tri_volume_force_.assign(nt * 9, 0.0);
+  tri_volume6_.assign(nt, 0.0);
 
   volume0_ = volume(X, Y, Z);
   area0_ = area(X, Y, Z);
@@ -480,6 +483,11 @@ void MembraneModel::computeForces(const double* x, const double* y, const double
     computeForcesSerial(x, y, z, fx, fy, fz);
     return;
   }
+  // The serial path's arithmetic, reordered so that no two threads write the same memory: each
+  // element writes its own scratch, and each node then gathers its terms in the order in which
+  // the serial path scatters them (elastic terms by triangle, bending terms by edge, then each
+  // triangle's area and volume terms), and the volume and area sums are taken in triangle order
+  // by one thread. So the forces equal the serial ones bit for bit, on any number of threads.
   const MembraneParameters& p = params_;
   const std::size_t nt = tri_.size();
   const std::size_t ne = edge_.size();
@@ -488,11 +496,16 @@ void MembraneModel::computeForces(const double* x, const double* y, const double
   const bool julicher = bending && p.bending_scheme == BendingScheme::julicher;
   const bool need_volume = p.volume_modulus > 0.0;
   const bool need_area = p.global_area_modulus > 0.0;
-  const bool second_triangle_pass = julicher || need_volume || need_area;
+  const bool area_terms = julicher || need_area;  // step 5's area-dependent term
+  const bool second_triangle_pass = area_terms || need_volume;
   const double kd = dihedralModulus(p.bending_modulus);
   double* tf = tri_force_.data();
+  double* tfa = tri_area_force_.data();
+  double* tfv = tri_volume_force_.data();
   double* ef = edge_force_.data();
   double* ta = tri_area_.data();
+  double* tv = tri_volume6_.data();
+  double* tnorm = tri_normal_.data();
   double* vm = vertex_m_.data();
   double* va = vertex_a_.data();
   double* valpha = vertex_alpha_.data();
@@ -503,24 +516,28 @@ void MembraneModel::computeForces(const double* x, const double* y, const double
   const int* eg_off = edge_gather_.offset.data();
   const int* eg_slot = edge_gather_.slot.data();
   const long nti = static_cast<long>(nt), nei = static_cast<long>(ne), nni = static_cast<long>(nn);
-  double vol_sum = 0.0, area_sum = 0.0;
   double vol_coef = 0.0, area_coef = 0.0;
 
 #pragma omp parallel num_threads(threads_)
   {
-    // 1. Triangles: elastic forces, areas, volume.
-#pragma omp for reduction(+ : vol_sum, area_sum) schedule(static)
+    // 1. Triangles: elastic forces, normals, areas, volume terms.
+#pragma omp for schedule(static)
     for (long t = 0; t < nti; ++t) {
       elasticTriangle(static_cast<int>(t), x, y, z, tf + 9 * t);
       const auto& tr = tri_[static_cast<std::size_t>(t)];
       const V3 a = load(x, y, z, tr[0]), b = load(x, y, z, tr[1]), c = load(x, y, z, tr[2]);
-      const double ar = triangleArea(a, b, c);
-      ta[t] = ar;
-      area_sum += ar;
-      vol_sum += dot(a, cross(b, c));
+      const V3 nv = cross(b - a, c - a);
+      const double len = std::sqrt(dot(nv, nv));
+      double* tn = tnorm + 4 * t;
+      tn[0] = nv.x;
+      tn[1] = nv.y;
+      tn[2] = nv.z;
+      tn[3] = len;
+      ta[t] = 0.5 * len;
+      tv[t] = dot(a, cross(b, c));
     }
     if (bending) {
-      // 2. Edges: l θ and its gradient with respect to the four nodes (scaled in step 4).
+      // 2. Edges: the dihedral force, or (Julicher) ¼ l θ and ∇(l θ), scaled in step 4.
 #pragma omp for schedule(static)
       for (long e = 0; e < nei; ++e) {
         const Edge& ed = edge_[static_cast<std::size_t>(e)];
@@ -542,7 +559,7 @@ void MembraneModel::computeForces(const double* x, const double* y, const double
         }
         const EdgeGeometry g = edgeGeometry(load(x, y, z, ed.a), load(x, y, z, ed.b),
                                             load(x, y, z, ed.c), load(x, y, z, ed.d));
-        etheta[e] = g.length * g.theta;
+        etheta[e] = 0.25 * g.length * g.theta;
         // ∇(l θ) = l ∇θ + θ ∇l
         store(out, g.length * g.gtheta[0] + (-g.theta) * g.glength_b);
         store(out + 3, g.length * g.gtheta[1] + g.theta * g.glength_b);
@@ -551,19 +568,17 @@ void MembraneModel::computeForces(const double* x, const double* y, const double
       }
     }
     if (julicher) {
-      // 3. Vertices: M_i, A_i and dE/dM_i, dE/dA_i.
+      // 3. Vertices: A_i, M_i and dE/dM_i, dE/dA_i.
       const double kb = p.bending_modulus, c0 = p.spontaneous_curvature;
 #pragma omp for schedule(static)
       for (long i = 0; i < nni; ++i) {
         double ai = 0.0;
-        for (int s = tg_off[i]; s < tg_off[i + 1]; ++s) ai += ta[tg_slot[s] / 3];
-        ai *= (1.0 / 3.0);
+        for (int s = tg_off[i]; s < tg_off[i + 1]; ++s) ai += ta[tg_slot[s] / 3] * (1.0 / 3.0);
         double mi = 0.0;
         for (int s = eg_off[i]; s < eg_off[i + 1]; ++s) {
           const int sl = eg_slot[s];
           if ((sl & 3) < 2) mi += etheta[sl >> 2];
         }
-        mi *= 0.25;
         va[i] = ai;
         vm[i] = mi;
         const double h2 = 2.0 * mi / ai;  // 2H
@@ -583,8 +598,12 @@ void MembraneModel::computeForces(const double* x, const double* y, const double
     if (second_triangle_pass) {
 #pragma omp single
       {
-        const double v = vol_sum / 6.0;
-        vol_coef = need_volume ? p.volume_modulus * (v - volume0_) / volume0_ : 0.0;
+        double vol_sum = 0.0, area_sum = 0.0;
+        for (long t = 0; t < nti; ++t) {
+          area_sum += ta[t];
+          vol_sum += tv[t];
+        }
+        vol_coef = need_volume ? p.volume_modulus * (vol_sum / 6.0 - volume0_) / volume0_ : 0.0;
         area_coef = need_area ? p.global_area_modulus * (area_sum - area0_) / area0_ : 0.0;
       }
       // 5. Triangles: area-dependent terms (bending vertex areas, global area) and volume.
@@ -594,26 +613,26 @@ void MembraneModel::computeForces(const double* x, const double* y, const double
         const V3 a = load(x, y, z, tr[0]), b = load(x, y, z, tr[1]), c = load(x, y, z, tr[2]);
         double ca = area_coef;
         if (julicher) ca += (vbeta[tr[0]] + vbeta[tr[1]] + vbeta[tr[2]]) * (1.0 / 3.0);
-        double* out = tf + 9 * t;
-        if (ca != 0.0) {
-          const V3 nv = cross(b - a, c - a);
-          const double len = std::sqrt(dot(nv, nv));
-          if (len > 0.0) {
-            const V3 nh = (0.5 * ca / len) * nv;  // ca ½ n̂
-            addTo(out, -1.0 * cross(nh, c - b));
-            addTo(out + 3, -1.0 * cross(nh, a - c));
-            addTo(out + 6, -1.0 * cross(nh, b - a));
-          }
+        double* out_a = tfa + 9 * t;
+        double* out_v = tfv + 9 * t;
+        for (int k = 0; k < 9; ++k) out_a[k] = out_v[k] = 0.0;
+        const double* tn = tnorm + 4 * t;
+        if (ca != 0.0 && tn[3] > 0.0) {
+          const V3 nh = (0.5 * ca / tn[3]) * V3{tn[0], tn[1], tn[2]};  // ca ½ n̂
+          store(out_a, -1.0 * cross(nh, c - b));
+          store(out_a + 3, -1.0 * cross(nh, a - c));
+          store(out_a + 6, -1.0 * cross(nh, b - a));
         }
         if (vol_coef != 0.0) {
-          const double s = -vol_coef / 6.0;
-          addTo(out, s * cross(b, c));
-          addTo(out + 3, s * cross(c, a));
-          addTo(out + 6, s * cross(a, b));
+          const double sc = -vol_coef / 6.0;
+          store(out_v, sc * cross(b, c));
+          store(out_v + 3, sc * cross(c, a));
+          store(out_v + 6, sc * cross(a, b));
         }
       }
     }
-    // 6. Nodes: gather.
+    // 6. Nodes: gather, in the serial path's order.
+    const bool add_area = second_triangle_pass && area_terms, add_volume = vol_coef != 0.0;
 #pragma omp for schedule(static)
     for (long i = 0; i < nni; ++i) {
       double sx = 0.0, sy = 0.0, sz = 0.0;
@@ -629,6 +648,22 @@ void MembraneModel::computeForces(const double* x, const double* y, const double
           sx += q[0];
           sy += q[1];
           sz += q[2];
+        }
+      }
+      if (add_area || add_volume) {
+        for (int s = tg_off[i]; s < tg_off[i + 1]; ++s) {
+          if (add_area) {
+            const double* q = tfa + 3 * tg_slot[s];
+            sx += q[0];
+            sy += q[1];
+            sz += q[2];
+          }
+          if (add_volume) {
+            const double* q = tfv + 3 * tg_slot[s];
+            sx += q[0];
+            sy += q[1];
+            sz += q[2];
+          }
         }
       }
       fx[i] = sx;

@@ -496,33 +496,42 @@ TEST(MembraneModelInvariance, TotalForceAndTorqueVanishForAnyDeformation) {
   for (double c : torque) EXPECT_NEAR(c, 0.0, 1e-9 * scale);
 }
 
-TEST(MembraneModelThreads, ParallelForcesEqualSerialForces) {
+TEST(MembraneModelThreads, ParallelForcesEqualSerialForcesBitForBitOnAnyNumberOfThreads) {
+  // A simulation's result must not depend on how many threads computed it: the parallel path
+  // gathers each node's terms in the serial path's order, so the forces are identical, not
+  // merely close (a rounding difference grows to ~1 % of Ta at a marginally steady high-Ca
+  // node, simulator-log.md session 14).
   const TriangleMesh ref = makeBiconcaveCell(16, 3.91);
-  MembraneParameters p;
-  p.bending_modulus = 0.28;
-  p.volume_modulus = 100.0;
-  p.global_area_modulus = 10.0;
-  MembraneModel serial(ref, p), parallel(ref, p);
-  parallel.setThreads(2);
   const TriangleMesh cur = perturbed(ref, 0.05, 11);
-  const Forces a = forcesOf(serial, cur), b = forcesOf(parallel, cur);
-  // Only the volume and area sums are reduced in another order: agreement to rounding.
-  double scale = 0.0;
-  for (std::size_t i = 0; i < cur.nodeCount(); ++i) scale = std::max(scale, std::abs(a.x[i]));
-  for (std::size_t i = 0; i < cur.nodeCount(); ++i) {
-    EXPECT_NEAR(a.x[i], b.x[i], 1e-11 * scale);
-    EXPECT_NEAR(a.y[i], b.y[i], 1e-11 * scale);
-    EXPECT_NEAR(a.z[i], b.z[i], 1e-11 * scale);
+  for (const BendingScheme scheme : {BendingScheme::dihedral_tan, BendingScheme::dihedral, BendingScheme::julicher}) {
+    for (const ElasticLaw law : {ElasticLaw::skalak, ElasticLaw::neo_hookean}) {
+      for (const bool penalties : {true, false}) {
+        MembraneParameters p;
+        p.law = law;
+        p.bending_scheme = scheme;
+        p.bending_modulus = 0.28;
+        p.volume_modulus = penalties ? 100.0 : 0.0;
+        p.global_area_modulus = penalties ? 10.0 : 0.0;
+        MembraneModel serial(ref, p);
+        const Forces a = forcesOf(serial, cur);
+        for (const int threads : {2, 3}) {
+          MembraneModel parallel(ref, p);
+          parallel.setThreads(threads);
+          const Forces b = forcesOf(parallel, cur);
+          std::size_t differing = 0;
+          for (std::size_t i = 0; i < cur.nodeCount(); ++i)
+            differing += a.x[i] != b.x[i] || a.y[i] != b.y[i] || a.z[i] != b.z[i];
+          EXPECT_EQ(differing, 0u) << "scheme " << static_cast<int>(scheme) << ", law " << static_cast<int>(law)
+                                   << ", penalties " << penalties << ", " << threads << " threads";
+          // Twice in a row: the scratch carries nothing over.
+          const Forces again = forcesOf(parallel, cur);
+          EXPECT_EQ(again.x, b.x);
+        }
+      }
+    }
   }
-  EXPECT_THROW(serial.setThreads(0), std::invalid_argument);
-  p.bending_scheme = BendingScheme::dihedral;
-  MembraneModel serial_d(ref, p), parallel_d(ref, p);
-  parallel_d.setThreads(2);
-  const Forces c = forcesOf(serial_d, cur), d = forcesOf(parallel_d, cur);
-  for (std::size_t i = 0; i < cur.nodeCount(); ++i) {
-    EXPECT_NEAR(c.x[i], d.x[i], 1e-11 * scale);
-    EXPECT_NEAR(c.z[i], d.z[i], 1e-11 * scale);
-  }
+  MembraneModel model(ref, MembraneParameters{});
+  EXPECT_THROW(model.setThreads(0), std::invalid_argument);
 }
 
 // ---- health and bad input --------------------------------------------------------------------

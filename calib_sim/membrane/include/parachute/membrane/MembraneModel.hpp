@@ -186,7 +186,10 @@ private:
   Gather edge_gather_;  ///< slots into edge_force_ (stride 4: a, b, c, d)
 
   // Scratch, sized in the constructor.
-  std::vector<double> tri_force_;   ///< 3 nodes x 3 components per triangle
+  std::vector<double> tri_force_;   ///< 3 nodes x 3 components per triangle (parallel: elastic only)
+  std::vector<double> tri_area_force_;    ///< parallel path: step 5's area term, as tri_force_
+  std::vector<double> tri_volume_force_;  ///< parallel path: step 5's volume term, as tri_force_
+  std::vector<double> tri_volume6_;       ///< parallel path: a . (b x c) per triangle
   std::vector<double> edge_force_;  ///< 4 nodes x 3 components per edge
   std::vector<double> vertex_m_;    ///< M_i
   std::vector<double> vertex_a_;    ///< A_i
@@ -194,7 +197,7 @@ private:
   std::vector<double> vertex_beta_;   ///< dE_b/dA_i
   std::vector<double> edge_theta_;
   std::vector<double> tri_area_;
-  std::vector<double> tri_normal_;  ///< serial path: cross(b - a, c - a) and its length per triangle
+  std::vector<double> tri_normal_;  ///< cross(b - a, c - a) and its length per triangle
 };
 
 }  // namespace parachute::membrane
