@@ -37,6 +37,15 @@ inline void addTo(double* out, V3 v) {
   out[1] += v.y;
   out[2] += v.z;
 }
+// Keeps a triangle's cross(b - a, c - a) (2 A n) and its length in tn[0..3] for step 5 of the
+// force evaluation; returns the length (twice the area).
+inline double keepNormal(double* tn, V3 a, V3 b, V3 c) {
+  const V3 nv = cross(b - a, c - a);
+  const double len = std::sqrt(dot(nv, nv));
+  store(tn, nv);
+  tn[3] = len;
+  return len;
+}
 
 // Strain energy density W(I1, I2) per reference area and its partial derivatives.
 struct LawValue {
@@ -382,14 +391,7 @@ void MembraneModel::computeForcesSerial(const double* x, const double* y, const 
     const auto& tr = tri_[t];
     for (int k = 0; k < 3; ++k) scatter(tr[k], {g[3 * k], g[3 * k + 1], g[3 * k + 2]});
     const V3 a = load(x, y, z, tr[0]), b = load(x, y, z, tr[1]), c = load(x, y, z, tr[2]);
-    const V3 nv = cross(b - a, c - a);  // 2 A n, kept for step 5
-    const double len = std::sqrt(dot(nv, nv));
-    double* tn = tnorm + 4 * t;
-    tn[0] = nv.x;
-    tn[1] = nv.y;
-    tn[2] = nv.z;
-    tn[3] = len;
-    const double ar = 0.5 * len;  // triangleArea(a, b, c)
+    const double ar = 0.5 * keepNormal(tnorm + 4 * t, a, b, c);  // triangleArea(a, b, c)
     area_sum += ar;
     vol_sum += dot(a, cross(b, c));
     if (julicher) {  // vertex areas A_i (the dihedral schemes do not use them)
@@ -526,14 +528,7 @@ void MembraneModel::computeForces(const double* x, const double* y, const double
       elasticTriangle(static_cast<int>(t), x, y, z, tf + 9 * t);
       const auto& tr = tri_[static_cast<std::size_t>(t)];
       const V3 a = load(x, y, z, tr[0]), b = load(x, y, z, tr[1]), c = load(x, y, z, tr[2]);
-      const V3 nv = cross(b - a, c - a);
-      const double len = std::sqrt(dot(nv, nv));
-      double* tn = tnorm + 4 * t;
-      tn[0] = nv.x;
-      tn[1] = nv.y;
-      tn[2] = nv.z;
-      tn[3] = len;
-      ta[t] = 0.5 * len;
+      ta[t] = 0.5 * keepNormal(tnorm + 4 * t, a, b, c);
       tv[t] = dot(a, cross(b, c));
     }
     if (bending) {
