@@ -49,10 +49,12 @@ void resimulate(std::size_t size_index, std::size_t ca_index) {
   std::snprintf(buf, sizeof buf, "confinement=%.17g", node.size_confinement);
   overrides.emplace_back(buf);
   overrides.emplace_back("run.max_wall_seconds=86400");
-  // Nor the transit limit: when a run becomes steady depends on rounding (threads, commit) as
-  // much as on the physics, and a node the sweep called steady at 57.6 of its 60 transits
-  // (case-0014) was re-simulated on 2 threads to 60.07 transits with a residual of 2.2e-3 and
-  // its Ta and U_cell/U already within 0.8 % and 0.12 % (session 14).
+  // Nor the transit limit: when a run becomes steady depends on rounding (a commit that changes
+  // the order of a sum) as much as on the physics, and a node the sweep called steady at 57.6 of
+  // its 60 transits (case-0014), re-simulated when two threads still rounded differently, reached
+  // 60.07 transits with a residual of 2.2e-3 and its Ta and U_cell/U within 0.8 % and 0.12 %
+  // (session 14). Since session 15 the result does not depend on the thread count, and both
+  // nodes come back bit for bit.
   overrides.emplace_back("run.max_transits=150");
   const CaseConfig config = loadCase(fs::path(PARACHUTE_CASES_DIR) / "rbc_duct.toml", overrides);
   // The shipped case file must still describe the surface's cases.
