@@ -230,18 +230,6 @@ bool namedForConfirmation(const SweepCase& c, const SweepOptions& o) {
   return std::find(o.confirm_cases.begin(), o.confirm_cases.end(), c.folder) != o.confirm_cases.end();
 }
 
-// Whether a confirmation record (confirmationRecord) has the x-y Ta, the x-z Ta and U_cell/U
-// of the confirming piece each within `tolerance` of the steady piece's. A view the record
-// lacks (pieces from before it recorded views) does not count against it.
-bool confirmationAgrees(const nlohmann::json& confirmation, double tolerance) {
-  for (const char* key : {"taylor_deformation", "taylor_deformation_xz", "velocity_ratio"}) {
-    if (!confirmation.contains(key)) continue;
-    const double change = confirmation[key].value("relative_change", 0.0);
-    if (!(std::fabs(change) <= tolerance)) return false;
-  }
-  return true;
-}
-
 // A steady case named in confirm_cases, with its final shape, that is not confirmed yet: no
 // earlier piece was steady (its first confirmation), or its steady piece is not a confirmation
 // that agrees with the steady piece before it (SweepOptions::confirm_tolerance) and the piece
@@ -289,6 +277,19 @@ nlohmann::json confirmationRecord(const nlohmann::json& steady_piece, const nloh
 }
 
 }  // namespace
+
+bool confirmationAgrees(const nlohmann::json& confirmation, double tolerance) {
+  for (const char* key : {"taylor_deformation", "taylor_deformation_xz", "velocity_ratio"}) {
+    if (!confirmation.contains(key)) continue;
+    const nlohmann::json& q = confirmation[key];
+    const double before = q.value("before", 0.0), after = q.value("after", 0.0);
+    const double change = q.contains("relative_change") ? q["relative_change"].get<double>()
+                          : before != 0.0                ? (after - before) / std::fabs(before)
+                                                         : 0.0;
+    if (!(std::fabs(change) <= tolerance)) return false;
+  }
+  return true;
+}
 
 namespace {
 

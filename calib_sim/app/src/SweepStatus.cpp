@@ -7,6 +7,7 @@
 #include <parachute/simapp/RotatedViews.hpp>
 #include <parachute/simapp/RunOutput.hpp>
 #include <parachute/simapp/SurfaceBuilder.hpp>
+#include <parachute/simapp/Sweep.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -98,6 +99,7 @@ SweepProgress readSweepProgress(const fs::path& dir) {
       if (record.contains("confirmation")) {
         const double before = confirmedTaylor(record["confirmation"], "before");
         p.confirmation_ta_change = (confirmedTaylor(record["confirmation"], "after") - before) / std::fabs(before);
+        p.confirmation_agrees = confirmationAgrees(record["confirmation"], SweepOptions{}.confirm_tolerance);
       }
     } else if (fs::exists(case_dir / kProgressShapeFile)) {
       record = readOrThrow(case_dir / kProgressShapeFile);
@@ -138,7 +140,7 @@ SweepProgress readSweepProgress(const fs::path& dir) {
 std::vector<std::string> describeSweepProgress(const SweepProgress& s) {
   std::vector<std::string> lines;
   char buf[512];
-  std::snprintf(buf, sizeof buf, "%-10s %8s %6s  %-12s %6s %8s %7s %7s %9s %9s %8s  %-9s %-10s %s", "case", "Ca",
+  std::snprintf(buf, sizeof buf, "%-10s %8s %6s  %-12s %6s %8s %7s %7s %9s %9s %8s  %-16s %-10s %s", "case", "Ca",
                 "size", "state", "pieces", "transits", "Ta", "eps", "U_cell/U", "residual", "self gap", "confirm",
                 "stopped by", "progress written");
   lines.emplace_back(buf);
@@ -158,13 +160,15 @@ std::vector<std::string> describeSweepProgress(const SweepProgress& s) {
   };
   for (const auto& c : s.cases) {
     const bool started = c.state != CaseState::not_started;
-    // The confirmation: running, or the node's Ta change from the steady piece, in per cent.
+    // The confirmation: running, or the node's Ta change from the steady piece, in per cent,
+    // and whether it confirmed the case or moved it further than the tolerance.
     const std::string confirm = c.confirming ? "running"
                                 : std::isfinite(c.confirmation_ta_change)
-                                    ? "Ta " + num(100.0 * c.confirmation_ta_change, "%+.2f") + "%"
+                                    ? "Ta " + num(100.0 * c.confirmation_ta_change, "%+.2f") + "% " +
+                                          (c.confirmation_agrees ? "agrees" : "moved")
                                     : "";
     const std::string self_gap = num(c.self_gap_lu, c.self_gap_capped ? ">%.0f" : "%.2f");
-    std::snprintf(buf, sizeof buf, "%-10s %8.4g %6.3g  %-12s %6s %8s %7s %7s %9s %9s %8s  %-9s %-10s %s",
+    std::snprintf(buf, sizeof buf, "%-10s %8.4g %6.3g  %-12s %6s %8s %7s %7s %9s %9s %8s  %-16s %-10s %s",
                   c.folder.c_str(), c.capillary_number, c.size_confinement, toString(c.state),
                   started ? std::to_string(c.pieces).c_str() : "-", started ? num(c.transits, "%.1f").c_str() : "-",
                   num(c.taylor_deformation, "%.4f").c_str(), num(c.confinement, "%.4f").c_str(),

@@ -111,7 +111,9 @@ TEST(SweepStatus, ShowsARunningConfirmationAndHowFarAFinishedOneMovedTheNodesTa)
   EXPECT_FALSE(p.cases[4].confirming);  // an extension of an unsteady piece
   EXPECT_TRUE(std::isnan(p.cases[1].confirmation_ta_change));
   const auto lines = describeSweepProgress(p);
-  EXPECT_NE(lines[1].find("Ta +2.27%"), std::string::npos) << lines[1];
+  // x-y Ta moved by +5 %, beyond the 1 % tolerance: a named case is confirmed again.
+  EXPECT_FALSE(p.cases[0].confirmation_agrees);
+  EXPECT_NE(lines[1].find("Ta +2.27% moved"), std::string::npos) << lines[1];
   EXPECT_NE(lines[6].find("running"), std::string::npos) << lines[6];
   EXPECT_EQ(lines[5].find("running"), std::string::npos) << lines[5];
 }

@@ -176,6 +176,12 @@ class SweepFolderLock {
 /// A fresh run token: the clock in nanoseconds and the process id, as letters and digits only.
 std::string newSweepRunToken();
 
+/// Whether a confirmation record (summary.json's "confirmation") has the confirming piece's x-y
+/// Ta, x-z Ta and U_cell/U each within `tolerance` (relative) of the steady piece it ran on
+/// from: the case is then confirmed (SweepOptions::confirm_tolerance). A quantity the record
+/// lacks (pieces from before it recorded the views) does not count against it.
+bool confirmationAgrees(const nlohmann::json& confirmation, double tolerance);
+
 /// Writes DIR/sweep.json (rank 0), then claims and runs units of the pending work until none is
 /// left unclaimed.
 /// Throws CaseError when DIR holds a different sweep. Blocking.

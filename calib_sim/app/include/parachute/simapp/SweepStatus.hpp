@@ -49,6 +49,9 @@ struct CaseProgress {
   /// from the steady piece to it; NaN otherwise.
   bool confirming = false;
   double confirmation_ta_change = 0;
+  /// A finished confirmation within SweepOptions{}.confirm_tolerance (confirmationAgrees): the
+  /// case is confirmed; false where it moved further (a named case is then confirmed again).
+  bool confirmation_agrees = false;
   /// Steady or unsteady: how close the final shape comes to itself, in lattice units
   /// (summary.json's "self_gap", or measured from final_shape.json and case.toml for cases that
   /// finished before it was recorded; MeshQuality.hpp, SelfApproach); capped at the search
