@@ -4,8 +4,9 @@
 # background, with the flags that define it, so that no session restarts it differently:
 #   every case from the resting disc (--no-continuation: the re-simulation test starts from rest
 #   too), unsteady cases extended piece after piece (--extend-unsteady, 4 pieces), the steady
-#   nodes at the two lowest Ca run on once (--confirm, session 13; every case at those two Ca
-#   named since session 14, each confirmed once it is steady), a case that diverged after a
+#   nodes at the two lowest Ca run on (--confirm, session 13; every case at those two Ca
+#   named since session 14, each confirmed once it is steady, and since session 15 again while
+#   a confirmation moves it by more than --confirm-tolerance, 1 %), a case that diverged after a
 #   progress shape tried once more from it (--retry-diverged, session 13), 2 MPI ranks x 1 thread.
 # The binary is copied first (to BUILD/sweep-bin/parachute-sim-COMMIT, the commit it was built
 # from), so rebuilding while the sweep runs does not change the program under it. Its output
