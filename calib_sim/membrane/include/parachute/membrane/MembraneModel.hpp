@@ -195,7 +195,7 @@ private:
   std::vector<double> vertex_a_;    ///< A_i
   std::vector<double> vertex_alpha_;  ///< dE_b/dM_i
   std::vector<double> vertex_beta_;   ///< dE_b/dA_i
-  std::vector<double> edge_theta_;
+  std::vector<double> edge_theta_;  ///< parallel path, Jülicher: ¼ l θ per edge
   std::vector<double> tri_area_;
   std::vector<double> tri_normal_;  ///< cross(b - a, c - a) and its length per triangle
 };
