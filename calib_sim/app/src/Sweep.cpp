@@ -5,6 +5,7 @@
 #include <parachute/simapp/CaseRunner.hpp>
 #include <parachute/simapp/CaseSetup.hpp>
 #include <parachute/simapp/RunOutput.hpp>
+#include <parachute/simapp/SurfaceBuilder.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -14,6 +15,7 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <sstream>
 
@@ -278,15 +280,39 @@ nlohmann::json confirmationRecord(const nlohmann::json& steady_piece, const nloh
 
 }  // namespace
 
+ConfirmationChange confirmationChange(const nlohmann::json& confirmation) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto relative = [](double before, double after) {
+    return before != 0.0 ? (after - before) / std::fabs(before) : 0.0;
+  };
+  // The views of each side as a summary holds them, for nodeShapeOf.
+  const auto side = [&](const char* when) {
+    nlohmann::json views;
+    for (const char* key : {"taylor_deformation", "taylor_deformation_xz", "confinement", "confinement_xz"}) {
+      if (confirmation.contains(key) && confirmation[key].contains(when)) views[key] = confirmation[key][when];
+    }
+    return views;
+  };
+  const nlohmann::json before = side("before"), after = side("after");
+  ConfirmationChange out{nan, nan, nan};
+  if (before.contains("taylor_deformation") && after.contains("taylor_deformation")) {
+    const NodeShape b = nodeShapeOf(before), a = nodeShapeOf(after);
+    out.taylor_deformation = relative(b.taylor_deformation, a.taylor_deformation);
+    if (before.contains("confinement") && after.contains("confinement"))
+      out.confinement = relative(b.confinement, a.confinement);
+  }
+  if (confirmation.contains("velocity_ratio")) {
+    const nlohmann::json& q = confirmation["velocity_ratio"];
+    if (q.contains("before") && q.contains("after"))
+      out.velocity_ratio = relative(q["before"].get<double>(), q["after"].get<double>());
+  }
+  return out;
+}
+
 bool confirmationAgrees(const nlohmann::json& confirmation, double tolerance) {
-  for (const char* key : {"taylor_deformation", "taylor_deformation_xz", "velocity_ratio"}) {
-    if (!confirmation.contains(key)) continue;
-    const nlohmann::json& q = confirmation[key];
-    const double before = q.value("before", 0.0), after = q.value("after", 0.0);
-    const double change = q.contains("relative_change") ? q["relative_change"].get<double>()
-                          : before != 0.0                ? (after - before) / std::fabs(before)
-                                                         : 0.0;
-    if (!(std::fabs(change) <= tolerance)) return false;
+  const ConfirmationChange c = confirmationChange(confirmation);
+  for (const double change : {c.taylor_deformation, c.confinement, c.velocity_ratio}) {
+    if (std::isfinite(change) && !(std::fabs(change) <= tolerance)) return false;
   }
   return true;
 }

@@ -32,16 +32,6 @@ double numberOr(const nlohmann::json& j, const char* key, double fallback) {
   return j.contains(key) && j[key].is_number() ? j[key].get<double>() : fallback;
 }
 
-// The node's Ta "before" or "after" in a summary's confirmation record (Sweep.cpp), as the
-// surface takes it from a summary (nodeShapeOf: the mean of the views where both are there).
-double confirmedTaylor(const nlohmann::json& confirmation, const char* when) {
-  nlohmann::json views;
-  for (const char* key : {"taylor_deformation", "taylor_deformation_xz", "confinement", "confinement_xz"}) {
-    if (confirmation.contains(key) && confirmation[key].contains(when)) views[key] = confirmation[key][when];
-  }
-  return nodeShapeOf(views).taylor_deformation;
-}
-
 }  // namespace
 
 const char* toString(CaseState s) noexcept {
@@ -97,8 +87,7 @@ SweepProgress readSweepProgress(const fs::path& dir) {
       p.transits = numberOr(record, "transits_total", earlier_transits + numberOr(record, "transits", 0.0));
       if (p.state == CaseState::unsteady) p.stop_reason = record.value("stop_reason", std::string());
       if (record.contains("confirmation")) {
-        const double before = confirmedTaylor(record["confirmation"], "before");
-        p.confirmation_ta_change = (confirmedTaylor(record["confirmation"], "after") - before) / std::fabs(before);
+        p.confirmation_ta_change = confirmationChange(record["confirmation"]).taylor_deformation;
         p.confirmation_agrees = confirmationAgrees(record["confirmation"], SweepOptions{}.confirm_tolerance);
       }
     } else if (fs::exists(case_dir / kProgressShapeFile)) {

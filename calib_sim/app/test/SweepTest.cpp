@@ -310,10 +310,15 @@ TEST(Sweep, ConfirmsANamedSteadyCaseOnceFromItsOwnShapeOverTheConfirmationsOwnTr
   EXPECT_EQ(runSweep(t.plan, d, o).ran, 0);
   // Made steady again within the tolerance of the piece it went on from, it is confirmed: not
   // run a second time.
+  // Every view and U_cell/U moved by `change` (relative) in the confirmation record.
   const auto setChanges = [&](double change) {
     auto s = readJson(d / "case-0000" / "summary.json");
-    for (const char* key : {"taylor_deformation", "taylor_deformation_xz", "velocity_ratio"})
-      s["confirmation"][key]["relative_change"] = change;
+    for (const char* key : {"taylor_deformation", "taylor_deformation_xz", "confinement", "confinement_xz",
+                            "velocity_ratio"}) {
+      auto& q = s["confirmation"][key];
+      q["after"] = q.at("before").get<double>() * (1.0 + change);
+      q["relative_change"] = change;
+    }
     writeJsonAtomically(d / "case-0000" / "summary.json", s);
   };
   pretendSteady(d / "case-0000" / "summary.json");
@@ -348,6 +353,35 @@ TEST(Sweep, ConfirmsANamedSteadyCaseOnceFromItsOwnShapeOverTheConfirmationsOwnTr
     EXPECT_NE(std::string(e.what()).find("--confirm-tolerance 0 is not a relative change"), std::string::npos) << e.what();
   }
   fs::remove_all(d);
+}
+
+TEST(Sweep, AConfirmationAgreesWhenTheNodesMeanTaEpsAndVelocityHoldEvenIfTheViewsMoveApart) {
+  const auto record = [](double ta_xy, double ta_xz, double u_after) {
+    return nlohmann::json{{"taylor_deformation", {{"before", 0.2347}, {"after", ta_xy}}},
+                          {"taylor_deformation_xz", {{"before", 0.3075}, {"after", ta_xz}}},
+                          {"confinement", {{"before", 0.8668}, {"after", 0.8688}}},
+                          {"confinement_xz", {{"before", 0.7304}, {"after", 0.7283}}},
+                          {"velocity_ratio", {{"before", 1.5010}, {"after", u_after}}}};
+  };
+  // case-0008 of the shipped sweep: x-y Ta -2.2 %, x-z +1.4 %, node Ta -0.16 %, eps -0.01 %,
+  // U_cell/U -0.21 %: the shape turned a little about the axis; the node stayed put.
+  const nlohmann::json turned = record(0.2296, 0.3118, 1.4978);
+  const ConfirmationChange c = confirmationChange(turned);
+  EXPECT_NEAR(c.taylor_deformation, (0.5 * (0.2296 + 0.3118) - 0.5 * (0.2347 + 0.3075)) / (0.5 * (0.2347 + 0.3075)), 1e-12);
+  EXPECT_NEAR(c.velocity_ratio, 1.4978 / 1.5010 - 1.0, 1e-12);
+  EXPECT_TRUE(confirmationAgrees(turned, 0.01));
+  // Both views down by 5 %: the node moved.
+  EXPECT_FALSE(confirmationAgrees(record(0.2347 * 0.95, 0.3075 * 0.95, 1.5010), 0.01));
+  // U_cell/U alone by 2 %.
+  EXPECT_FALSE(confirmationAgrees(record(0.2347, 0.3075, 1.5010 * 1.02), 0.01));
+  // A record without U_cell/U or the x-z view: judged on what it has.
+  nlohmann::json old = turned;
+  old.erase("velocity_ratio");
+  old.erase("taylor_deformation_xz");
+  old.erase("confinement_xz");
+  EXPECT_TRUE(std::isnan(confirmationChange(old).velocity_ratio));
+  EXPECT_FALSE(confirmationAgrees(old, 0.01));  // the x-y view alone moved by -2.2 %
+  EXPECT_TRUE(confirmationAgrees(old, 0.03));
 }
 
 TEST(Sweep, ConfirmingACaseThatIsNotInTheSweepIsAnErrorNamingIt) {

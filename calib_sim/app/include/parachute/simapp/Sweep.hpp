@@ -115,8 +115,9 @@ struct SweepOptions {
   /// ends unsteady is an unsteady case like any other (extend_unsteady goes on with it). A name
   /// that is not a case of the sweep is a CaseError.
   ///
-  /// A case is confirmed when a confirmation ends steady with its x-y Ta, x-z Ta and U_cell/U
-  /// each within confirm_tolerance (relative) of the steady piece it ran on from. One that ends
+  /// A case is confirmed when a confirmation ends steady with the node's Ta and eps (means of the
+  /// two views) and U_cell/U each within confirm_tolerance (relative) of the steady piece it ran
+  /// on from (confirmationAgrees). One that ends
   /// steady but moved further -- it left a passing state for another one -- is confirmed again,
   /// as is a named case that becomes steady again after such a history (an earlier piece was
   /// steady), while it has fewer than max_pieces pieces; the first confirmation of a case is not
@@ -176,10 +177,20 @@ class SweepFolderLock {
 /// A fresh run token: the clock in nanoseconds and the process id, as letters and digits only.
 std::string newSweepRunToken();
 
-/// Whether a confirmation record (summary.json's "confirmation") has the confirming piece's x-y
-/// Ta, x-z Ta and U_cell/U each within `tolerance` (relative) of the steady piece it ran on
-/// from: the case is then confirmed (SweepOptions::confirm_tolerance). A quantity the record
-/// lacks (pieces from before it recorded the views) does not count against it.
+/// How far a confirmation record (summary.json's "confirmation") says the node moved, from the
+/// steady piece to the confirming one, as relative changes of what the surface takes from a
+/// case: its Ta and eps (the means of the x-y and x-z views, nodeShapeOf; the x-y view alone in
+/// records from before the x-z view was recorded) and U_cell/U. NaN for a quantity it lacks.
+struct ConfirmationChange {
+  double taylor_deformation, confinement, velocity_ratio;
+};
+ConfirmationChange confirmationChange(const nlohmann::json& confirmation);
+
+/// Whether the node's Ta, eps and U_cell/U each moved by no more than `tolerance` (relative) in
+/// the confirmation (confirmationChange; a quantity the record lacks does not count against
+/// it): the case is then confirmed (SweepOptions::confirm_tolerance). The two views may move
+/// apart while their mean holds (a shape that turns slowly about the axis): that changes the
+/// node's orientation spread, not its place on the surface.
 bool confirmationAgrees(const nlohmann::json& confirmation, double tolerance);
 
 /// Writes DIR/sweep.json (rank 0), then claims and runs units of the pending work until none is
